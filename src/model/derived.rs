@@ -1,0 +1,130 @@
+//! Derived physical quantities of a scenario.
+//!
+//! ```text
+//! G1_a   = sqrt(E_a / (rho_a (1 - nu_a^2)))        quasi-longitudinal wave speed   (10)
+//! G2_a   = sqrt(E_a / (2 (1 + nu_a) rho_a))        quasi-transverse wave speed     (14)
+//! B_a    = (2 / r0) (r0^2 / R_a^2 G1_a + G2_a)     wave-radiation damping rate     (after 34)
+//! m_a    = rho_a pi r0^2 h_a                        mass of the contact domain
+//! W0_a   = E0 / m_a,   Winf_a = E_inf / m_a         Omega_0a^2, Omega_inf,a^2       (34)
+//! tau_sigma = tau_eps (E_inf / E0)^(1/gamma)        from tau_eps^g / tau_sig^g = E0 / E_inf
+//! ```
+
+use super::{FieldError, Scenario, Shell};
+use std::f64::consts::PI;
+
+/// Derived quantities of one body.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyDerived {
+    /// Quasi-longitudinal wave speed G1 (m/s), eq. (10).
+    pub longitudinal_wave_speed: f64,
+    /// Quasi-transverse wave speed G2 (m/s), eq. (14).
+    pub transverse_wave_speed: f64,
+    /// Wave-radiation damping rate B (1/s).
+    pub wave_damping_rate: f64,
+    /// Mass of the contact domain m (kg).
+    pub contact_mass: f64,
+    /// Omega_0^2 = E0 / m (1/s^2).
+    pub omega0_squared: f64,
+    /// Omega_inf^2 = E_inf / m (1/s^2).
+    pub omega_inf_squared: f64,
+}
+
+/// Derived quantities of a scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Derived {
+    /// Body 1.
+    pub head: BodyDerived,
+    /// Body 2.
+    pub impactor: BodyDerived,
+    /// Retardation time tau_sigma (s).
+    pub tau_sigma: f64,
+}
+
+impl BodyDerived {
+    fn of(shell: &Shell, contact_radius: f64, e0: f64, e_inf: f64) -> Self {
+        let e = shell.youngs_modulus;
+        let rho = shell.density;
+        let nu = shell.poisson_ratio;
+        let longitudinal_wave_speed = (e / (rho * (1.0 - nu * nu))).sqrt();
+        let transverse_wave_speed = (e / (2.0 * (1.0 + nu) * rho)).sqrt();
+        let r0 = contact_radius;
+        let ratio = r0 / shell.radius;
+        let wave_damping_rate =
+            (2.0 / r0) * (ratio * ratio * longitudinal_wave_speed + transverse_wave_speed);
+        let contact_mass = rho * PI * r0 * r0 * shell.thickness;
+        Self {
+            longitudinal_wave_speed,
+            transverse_wave_speed,
+            wave_damping_rate,
+            contact_mass,
+            omega0_squared: e0 / contact_mass,
+            omega_inf_squared: e_inf / contact_mass,
+        }
+    }
+
+    fn is_representable(&self) -> bool {
+        [
+            self.longitudinal_wave_speed,
+            self.transverse_wave_speed,
+            self.wave_damping_rate,
+            self.contact_mass,
+            self.omega0_squared,
+            self.omega_inf_squared,
+        ]
+        .iter()
+        .all(|v| v.is_finite() && *v > 0.0)
+    }
+}
+
+impl Derived {
+    /// Computes the derived quantities of a scenario.
+    pub fn of(scenario: &Scenario) -> Self {
+        let c = &scenario.contact;
+        Self {
+            head: BodyDerived::of(&scenario.head, c.radius, c.e0, c.e_inf),
+            impactor: BodyDerived::of(&scenario.impactor, c.radius, c.e0, c.e_inf),
+            tau_sigma: c.tau_eps * (c.e_inf / c.e0).powf(1.0 / c.gamma),
+        }
+    }
+}
+
+/// Rejects scenarios whose derived quantities leave the floating-point range.
+pub(super) fn check_representable(scenario: &Scenario) -> Result<(), Vec<FieldError>> {
+    let derived = Derived::of(scenario);
+    let mut errors = Vec::new();
+    for (name, body) in [("head", &derived.head), ("impactor", &derived.impactor)] {
+        if !body.is_representable() {
+            errors.push(FieldError::new(
+                format!("{name}.density"),
+                format!(
+                    "the derived wave speeds, damping rate, contact mass rho*pi*r0^2*h and \
+                     Omega^2 = E/m of the {name} must be finite and positive; {name}.density, \
+                     {name}.thickness, {name}.youngs_modulus and contact.radius are too extreme \
+                     together"
+                ),
+            ));
+        }
+    }
+    let omega_sum = derived.head.omega_inf_squared + derived.impactor.omega_inf_squared;
+    if errors.is_empty() && !(omega_sum.is_finite() && (omega_sum.sqrt() * scenario.contact.tau_eps).is_finite()) {
+        errors.push(FieldError::new(
+            "contact.e_inf",
+            "Omega_inf1^2 + Omega_inf2^2 = e_inf (1/m1 + 1/m2) overflows",
+        ));
+    }
+    if !(derived.tau_sigma.is_finite() && derived.tau_sigma > 0.0) {
+        errors.push(FieldError::new(
+            "contact.gamma",
+            format!(
+                "tau_sigma = tau_eps (e_inf/e0)^(1/gamma) = {} s is not representable; \
+                 raise gamma or bring e_inf closer to e0",
+                derived.tau_sigma
+            ),
+        ));
+    }
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(errors)
+    }
+}
