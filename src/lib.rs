@@ -29,7 +29,13 @@ pub fn impact(request: &ImpactRequest) -> Result<ImpactResponse, SolveError> {
             let end = t_end.unwrap_or(summary.contact_duration.unwrap_or(summary.horizon));
             let step = end / (*samples as f64 - 1.0);
             let time: Vec<f64> = (0..*samples)
-                .map(|k| if k + 1 == *samples { end } else { k as f64 * step })
+                .map(|k| {
+                    if k + 1 == *samples {
+                        end
+                    } else {
+                        k as f64 * step
+                    }
+                })
                 .collect();
             let force = solution.force_on_grid(step, *samples, summary.contact_duration);
             (time, force)

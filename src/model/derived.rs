@@ -106,7 +106,9 @@ pub(super) fn check_representable(scenario: &Scenario) -> Result<(), Vec<FieldEr
         }
     }
     let omega_sum = derived.head.omega_inf_squared + derived.impactor.omega_inf_squared;
-    if errors.is_empty() && !(omega_sum.is_finite() && (omega_sum.sqrt() * scenario.contact.tau_eps).is_finite()) {
+    if errors.is_empty()
+        && !(omega_sum.is_finite() && (omega_sum.sqrt() * scenario.contact.tau_eps).is_finite())
+    {
         errors.push(FieldError::new(
             "contact.e_inf",
             "Omega_inf1^2 + Omega_inf2^2 = e_inf (1/m1 + 1/m2) overflows",

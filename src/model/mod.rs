@@ -62,7 +62,10 @@ impl Shell {
             ));
         }
         if !velocity.is_finite() {
-            errors.push(FieldError::new(field("velocity"), "must be a finite number (m/s)"));
+            errors.push(FieldError::new(
+                field("velocity"),
+                "must be a finite number (m/s)",
+            ));
         }
         if errors.is_empty() && thickness >= radius {
             errors.push(FieldError::new(
@@ -143,7 +146,10 @@ impl Contact {
         positive(&mut errors, "contact.radius", radius, "m");
         positive(&mut errors, "contact.e0", e0, "N/m");
         if !e_inf.is_finite() {
-            errors.push(FieldError::new("contact.e_inf", "must be a finite number (N/m)"));
+            errors.push(FieldError::new(
+                "contact.e_inf",
+                "must be a finite number (N/m)",
+            ));
         } else if e0.is_finite() && e_inf < e0 {
             errors.push(FieldError::new(
                 "contact.e_inf",
@@ -213,7 +219,10 @@ impl Scenario {
         if contact.radius > smaller {
             errors.push(FieldError::new(
                 "contact.radius",
-                format!("must not exceed the smaller shell radius {smaller} m, got {} m", contact.radius),
+                format!(
+                    "must not exceed the smaller shell radius {smaller} m, got {} m",
+                    contact.radius
+                ),
             ));
         }
         if impactor.velocity <= head.velocity {
@@ -272,16 +281,13 @@ impl Scenario {
             ]
         };
         let mut out = [0u64; 17];
-        let values = s(&self.head)
-            .into_iter()
-            .chain(s(&self.impactor))
-            .chain([
-                self.contact.radius,
-                self.contact.e0,
-                self.contact.e_inf,
-                self.contact.gamma,
-                self.contact.tau_eps,
-            ]);
+        let values = s(&self.head).into_iter().chain(s(&self.impactor)).chain([
+            self.contact.radius,
+            self.contact.e0,
+            self.contact.e_inf,
+            self.contact.gamma,
+            self.contact.tau_eps,
+        ]);
         for (slot, v) in out.iter_mut().zip(values) {
             *slot = canonical_bits(v);
         }

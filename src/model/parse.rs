@@ -92,7 +92,11 @@ impl<'a> Fields<'a> {
                 known: Vec::new(),
             }),
             None => {
-                let shown = if path.is_empty() { "request body" } else { path };
+                let shown = if path.is_empty() {
+                    "request body"
+                } else {
+                    path
+                };
                 errors.push(FieldError::new(
                     shown,
                     format!("must be a JSON object, got {}", kind(value)),
@@ -115,10 +119,18 @@ impl<'a> Fields<'a> {
         self.map.get(key)
     }
 
-    fn number(&mut self, key: &'static str, unit: &str, errors: &mut Vec<FieldError>) -> Option<f64> {
+    fn number(
+        &mut self,
+        key: &'static str,
+        unit: &str,
+        errors: &mut Vec<FieldError>,
+    ) -> Option<f64> {
         match self.get(key) {
             None | Some(Value::Null) => {
-                errors.push(FieldError::new(self.path_of(key), format!("is required ({unit})")));
+                errors.push(FieldError::new(
+                    self.path_of(key),
+                    format!("is required ({unit})"),
+                ));
                 None
             }
             Some(value) => number_at(value, &self.path_of(key), unit, errors),
@@ -128,7 +140,10 @@ impl<'a> Fields<'a> {
     fn object(&mut self, key: &'static str, errors: &mut Vec<FieldError>) -> Option<Fields<'a>> {
         match self.get(key) {
             None | Some(Value::Null) => {
-                errors.push(FieldError::new(self.path_of(key), "is required (an object)"));
+                errors.push(FieldError::new(
+                    self.path_of(key),
+                    "is required (an object)",
+                ));
                 None
             }
             Some(value) => Fields::of(value, &self.path_of(key), errors),
@@ -226,13 +241,20 @@ fn output(value: &Value, limits: &Limits, errors: &mut Vec<FieldError>) -> Optio
             return None;
         };
         if list.is_empty() {
-            errors.push(FieldError::new("output.times", "must hold at least one time (s)"));
+            errors.push(FieldError::new(
+                "output.times",
+                "must hold at least one time (s)",
+            ));
             return None;
         }
         if list.len() > limits.max_times {
             errors.push(FieldError::new(
                 "output.times",
-                format!("holds {} times; at most {} are allowed", list.len(), limits.max_times),
+                format!(
+                    "holds {} times; at most {} are allowed",
+                    list.len(),
+                    limits.max_times
+                ),
             ));
             return None;
         }
@@ -264,8 +286,7 @@ fn output(value: &Value, limits: &Limits, errors: &mut Vec<FieldError>) -> Optio
                     "output.samples",
                     format!(
                         "must be an integer from 2 to {}, got {}",
-                        limits.max_samples,
-                        v
+                        limits.max_samples, v
                     ),
                 ));
                 ok = false;
@@ -278,7 +299,10 @@ fn output(value: &Value, limits: &Limits, errors: &mut Vec<FieldError>) -> Optio
         Some(v) => match number_at(v, "output.t_end", "s", errors) {
             Some(t) if t > 0.0 => Some(t),
             Some(t) => {
-                errors.push(FieldError::new("output.t_end", format!("must be > 0 s, got {t}")));
+                errors.push(FieldError::new(
+                    "output.t_end",
+                    format!("must be > 0 s, got {t}"),
+                ));
                 ok = false;
                 None
             }

@@ -1,7 +1,51 @@
-//! Contact force of two colliding fractionally damped spherical shells (skeleton, in progress).
+//! Contact force of two colliding fractionally damped spherical shells
+//! (Rossikhin & Shitikova 2013, sections 4.1-4.3), by residues and a branch-cut integral.
+//!
+//! # Formula
+//!
+//! Equations of motion of the two contact domains, (28)-(30) with (26), and the contact law (31):
+//!
+//! ```text
+//! u1'' + B1 u1' =  F / m1,   u1(0) = 0, u1'(0) = V01
+//! u2'' + B2 u2' = -F / m2,   u2(0) = 0, u2'(0) = V02
+//! F + tau_eps^g D^g F = E0 (du + tau_sig^g D^g du),   du = u2 - u1
+//! ```
+//!
+//! Laplace transform, (35)-(37) (the expanded form (36) of the paper lacks the term
+//! B1 B2 p^(1+g); (37) is used as is):
+//!
+//! ```text
+//! F_bar(p) = E0 (1 + (p tau_sig)^g) [V02 (p + B1) - V01 (p + B2)] / f_hat(p)
+//! f_hat(p) = p (p + B1)(p + B2)(1 + (p tau_eps)^g)
+//!          + (1 + (p tau_sig)^g)(W0_2 (p + B1) + W0_1 (p + B2))
+//! ```
+//!
+//! Inversion, (39)-(40): the zeros p_k of f_hat on the principal sheet |arg p| < pi, and the
+//! integral along the upper lip of the cut on the negative real axis:
+//!
+//! ```text
+//! F(t) = sum_k N(p_k) / f_hat'(p_k) e^{p_k t} - (1/pi) int_0^inf Im F_bar(s e^{+i pi}) e^{-s t} ds
+//! ```
+//!
+//! The computation runs in scaled time tau = Omega t, Omega = sqrt(Winf_1 + Winf_2)
+//! (see [`transform`]); the zeros are counted by the argument principle and located by Newton's
+//! method ([`roots`]); the cut integral is an adaptive Gauss-Kronrod rule in ln s whose nodes
+//! serve every time point ([`quadrature`]). For gamma = 1 there is no cut and the force is an
+//! exact sum of exponentials over the roots of a quartic.
+//!
+//! The contact ends at the first zero of F after t = 0 (F = 0 afterwards); it is sought up to
+//! the horizon 200 / Omega, about 30 periods of the contact oscillation. Peak and zero crossing
+//! are refined by safeguarded Newton iterations on F' and F to full precision.
+
+pub(crate) mod quadrature;
+pub(crate) mod roots;
+pub(crate) mod transform;
 
 use crate::model::Scenario;
 use num_complex::Complex64;
+use quadrature::CutRule;
+use std::f64::consts::PI;
+use transform::Transform;
 
 /// Why the solver declined to answer.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -9,38 +53,506 @@ pub enum SolveError {
     /// A computed quantity was not finite.
     #[error("the solver produced a non-finite {0} for these parameters")]
     NonFinite(&'static str),
+    /// An iteration did not converge.
+    #[error("the {0} did not converge for these parameters")]
+    NoConvergence(&'static str),
+    /// A zero of the characteristic function lies on the counting contour.
+    #[error("a zero of the characteristic function lies on the branch cut or too close to it to be counted")]
+    ZeroOnContour,
+    /// The characteristic function has a multiple zero (critical damping).
+    #[error("the characteristic function has a multiple zero (a double pole, critical damping); perturb the parameters slightly")]
+    MultipleZero,
+    /// Counted and located zeros disagree.
+    #[error("the argument principle counts {counted} zeros in the upper half-plane but {found} were located")]
+    ZeroCount { counted: usize, found: usize },
+    /// A pole with non-negative real part: the model would grow without bound.
+    #[error("a pole of the contact force has a non-negative real part; the parameters are outside the model's passive range")]
+    Unstable,
+    /// The accuracy target could not be reached.
+    #[error("the {0} could not be computed to the required accuracy for these parameters")]
+    Accuracy(&'static str),
 }
 
 /// Summary figures of the contact.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Summary {
+    /// Largest force on [0, contact_duration] (N).
     pub peak_force: f64,
+    /// Time of the peak (s).
     pub time_of_peak: f64,
+    /// First zero crossing after t = 0 (s), if within the horizon.
     pub contact_duration: Option<f64>,
+    /// Integral of F over the contact (N s).
     pub impulse: f64,
+    /// Time up to which the end of the contact was sought (s).
     pub horizon: f64,
 }
 
-/// The solved scenario.
+/// One residue term w Re(R e^{q tau}) of the scaled force.
+#[derive(Debug, Clone, Copy)]
+struct PoleTerm {
+    q: Complex64,
+    residue: Complex64,
+    /// 2 for a member of a conjugate pair (the other is implied), 1 for a real pole.
+    weight: f64,
+}
+
+/// Horizon in scaled time.
+const HORIZON: f64 = 200.0;
+/// Nodes with s tau beyond this contribute less than e^-40 of their weight.
+const NEGLIGIBLE_DECAY: f64 = 40.0;
+
+/// A solved scenario: the force F(t) as residues plus a discretised cut integral.
 #[derive(Debug, Clone)]
 pub struct Solution {
+    omega: f64,
+    /// E0 / Omega: newtons per unit of the scaled force G.
+    force_scale: f64,
+    terms: Vec<PoleTerm>,
+    cut: CutRule,
     poles: Vec<Complex64>,
+    transform: Transform,
+}
+
+/// G, G' and G'' at one scaled time.
+#[derive(Debug, Clone, Copy)]
+struct Jet {
+    value: f64,
+    slope: f64,
+    curvature: f64,
 }
 
 impl Solution {
-    pub fn new(_scenario: &Scenario) -> Result<Self, SolveError> {
-        unimplemented!("solver in progress")
+    /// Finds the poles and discretises the cut for a scenario.
+    ///
+    /// # Errors
+    /// [`SolveError`] when the zeros cannot be counted and located, a pole is unstable, or the
+    /// cut integral does not reach its accuracy target.
+    pub fn new(scenario: &Scenario) -> Result<Self, SolveError> {
+        let derived = scenario.derived();
+        let contact = scenario.contact();
+        let omega = (derived.head.omega_inf_squared + derived.impactor.omega_inf_squared).sqrt();
+        let transform = Transform::new(
+            derived.head.wave_damping_rate / omega,
+            derived.impactor.wave_damping_rate / omega,
+            derived.head.omega0_squared / (omega * omega),
+            derived.impactor.omega0_squared / (omega * omega),
+            scenario.head().velocity(),
+            scenario.impactor().velocity(),
+            contact.gamma(),
+            contact.e0() / contact.e_inf(),
+            contact.tau_eps() * omega,
+        );
+        if transform.l[1] < 0.0
+            || ![
+                transform.a,
+                transform.c,
+                transform.b1,
+                transform.b2,
+                transform.l[0],
+            ]
+            .iter()
+            .all(|v| v.is_finite() && *v > 0.0)
+        {
+            return Err(SolveError::NonFinite("scaled model parameters"));
+        }
+        let (terms, cut) = if contact.gamma() == 1.0 {
+            (Self::polynomial_terms(&transform)?, CutRule::default())
+        } else {
+            Self::fractional_terms(&transform)?
+        };
+        let mut poles: Vec<Complex64> = Vec::new();
+        for term in &terms {
+            if !(term.q.re < 0.0) || !term.residue.is_finite() {
+                return Err(if term.q.re >= 0.0 {
+                    SolveError::Unstable
+                } else {
+                    SolveError::NonFinite("residue")
+                });
+            }
+            poles.push(term.q * omega);
+            if term.weight == 2.0 {
+                poles.push(term.q.conj() * omega);
+            }
+        }
+        poles.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
+        let solution = Self {
+            omega,
+            force_scale: contact.e0() / omega,
+            terms,
+            cut,
+            poles,
+            transform,
+        };
+        // Self-check: F(0) = 0 ties the residues and the cut integral together.
+        let at_zero = solution.jet(0.0).value;
+        let size = solution.size();
+        if !(at_zero.abs() <= 1e-9 * size) {
+            return Err(SolveError::Accuracy("initial force F(0) = 0 self-check"));
+        }
+        Ok(solution)
     }
+
+    /// Sum of the magnitudes of all terms: the scale against which errors are judged.
+    fn size(&self) -> f64 {
+        let poles: f64 = self.terms.iter().map(|t| t.weight * t.residue.norm()).sum();
+        let cut: f64 = self.cut.c.iter().map(|c| c.abs()).sum();
+        poles + cut
+    }
+
+    fn polynomial_terms(t: &Transform) -> Result<Vec<PoleTerm>, SolveError> {
+        let (f, n) = t.polynomial_form();
+        let roots = roots::polynomial_roots(&f)?;
+        let mut terms = Vec::new();
+        for q in roots {
+            if q.im < 0.0 {
+                continue;
+            }
+            let (value_n, _) = transform::polynomial_and_derivative(&n, q);
+            let n_size: f64 = n
+                .iter()
+                .enumerate()
+                .map(|(k, c)| c.abs() * q.norm().powi(k as i32))
+                .sum();
+            if value_n.norm() <= 1e-13 * n_size {
+                continue; // removable: a common zero of numerator and denominator
+            }
+            let (_, df) = transform::polynomial_and_derivative(&f, q);
+            let residue = value_n / df;
+            let weight = if q.im > 0.0 { 2.0 } else { 1.0 };
+            terms.push(PoleTerm {
+                q,
+                residue: if q.im > 0.0 {
+                    residue
+                } else {
+                    Complex64::new(residue.re, 0.0)
+                },
+                weight,
+            });
+        }
+        Ok(terms)
+    }
+
+    fn fractional_terms(t: &Transform) -> Result<(Vec<PoleTerm>, CutRule), SolveError> {
+        let zeros = roots::fractional_zeros(t)?;
+        let mut terms = Vec::new();
+        let mut features = zeros.lip_features.clone();
+        for &u in &zeros.upper {
+            let q = u.exp();
+            let value = t.at_log(u);
+            let residue = t.numerator(q) * q / value.d_du;
+            terms.push(PoleTerm {
+                q,
+                residue,
+                weight: 2.0,
+            });
+            let distance = PI - u.im;
+            if distance < 1.0 {
+                features.push((u.re, distance));
+            }
+        }
+        let scale: f64 = terms.iter().map(|term| 2.0 * term.residue.norm()).sum();
+        let splits = [t.b1.ln(), t.b2.ln()];
+        let cut = quadrature::cut_rule(t, scale, &features, &splits)?;
+        Ok((terms, cut))
+    }
+
+    /// G, G', G'' at scaled time tau >= 0.
+    fn jet(&self, tau: f64) -> Jet {
+        let mut jet = Jet {
+            value: 0.0,
+            slope: 0.0,
+            curvature: 0.0,
+        };
+        for term in &self.terms {
+            let e = term.residue * (term.q * tau).exp() * term.weight;
+            jet.value += e.re;
+            jet.slope += (e * term.q).re;
+            jet.curvature += (e * term.q * term.q).re;
+        }
+        for (&s, &c) in self.cut.s.iter().zip(&self.cut.c) {
+            if s * tau > NEGLIGIBLE_DECAY {
+                break;
+            }
+            let e = c * (-s * tau).exp();
+            jet.value += e;
+            jet.slope -= e * s;
+            jet.curvature += e * s * s;
+        }
+        jet
+    }
+
+    /// Integral of G over [0, tau].
+    fn integral(&self, tau: f64) -> f64 {
+        let mut total = 0.0;
+        for term in &self.terms {
+            let growth = (term.q * tau).exp() - 1.0;
+            total += (term.residue * growth / term.q).re * term.weight;
+        }
+        for (&s, &c) in self.cut.s.iter().zip(&self.cut.c) {
+            total += c * -(-s * tau).exp_m1() / s;
+        }
+        total
+    }
+
+    /// Scaled force on the grid k * step, k = 0..count, by recurrences on the exponentials.
+    fn scaled_grid(&self, step: f64, count: usize) -> GridWalk<'_> {
+        GridWalk::new(self, step, count)
+    }
+
+    /// Summary figures: peak, its time, the contact duration and the impulse.
+    ///
+    /// # Errors
+    /// [`SolveError::NonFinite`] if any figure is not finite.
     pub fn summary(&self) -> Result<Summary, SolveError> {
-        unimplemented!("solver in progress")
+        let oscillation = self
+            .terms
+            .iter()
+            .map(|t| t.q.im.abs())
+            .fold(0.0f64, f64::max);
+        let step = (0.05f64)
+            .min(0.3 / oscillation.max(1e-300))
+            .max(HORIZON / 20_000.0);
+        let count = (HORIZON / step).ceil() as usize + 1;
+        let mut best = (0usize, 0.0f64);
+        let mut crossing = None;
+        let mut previous = 0.0;
+        for (k, value) in self.scaled_grid(step, count).enumerate() {
+            if k > 0 && value <= 0.0 {
+                crossing = Some(k);
+                break;
+            }
+            if value > best.1 {
+                best = (k, value);
+            }
+            previous = value;
+        }
+        let _ = previous;
+        let contact_end = match crossing {
+            Some(k) => Some(self.refine_zero((k - 1) as f64 * step, k as f64 * step)),
+            None => None,
+        };
+        let end = contact_end.unwrap_or((count - 1) as f64 * step);
+        let lo = (best.0.saturating_sub(1) as f64 * step).min(end);
+        let hi = ((best.0 + 1) as f64 * step).min(end);
+        let (peak_tau, peak_value) = self.refine_peak(lo, hi, best.0 as f64 * step, best.1);
+        let summary = Summary {
+            peak_force: peak_value * self.force_scale,
+            time_of_peak: peak_tau / self.omega,
+            contact_duration: contact_end.map(|tau| tau / self.omega),
+            impulse: self.integral(end) * self.force_scale / self.omega,
+            horizon: HORIZON / self.omega,
+        };
+        if ![
+            summary.peak_force,
+            summary.time_of_peak,
+            summary.impulse,
+            summary.horizon,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
+            || summary.contact_duration.is_some_and(|v| !v.is_finite())
+        {
+            return Err(SolveError::NonFinite("summary figure"));
+        }
+        Ok(summary)
     }
-    pub fn force_on_grid(&self, _step: f64, _samples: usize, _end: Option<f64>) -> Vec<f64> {
-        unimplemented!("solver in progress")
+
+    /// The zero of G in [lo, hi], where G(lo) > 0 >= G(hi).
+    fn refine_zero(&self, mut lo: f64, mut hi: f64) -> f64 {
+        let mut tau = 0.5 * (lo + hi);
+        for _ in 0..100 {
+            let jet = self.jet(tau);
+            if jet.value > 0.0 {
+                lo = tau;
+            } else {
+                hi = tau;
+            }
+            let newton = tau - jet.value / jet.slope;
+            let next = if newton > lo && newton < hi && newton.is_finite() {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            if (next - tau).abs() <= 4.0 * f64::EPSILON * tau || hi - lo <= 4.0 * f64::EPSILON * hi
+            {
+                return next;
+            }
+            tau = next;
+        }
+        tau
     }
-    pub fn contact_force(&self, _t: f64, _end: Option<f64>) -> f64 {
-        unimplemented!("solver in progress")
+
+    /// The maximum of G near the best sample, by Newton on G' bracketed in [lo, hi].
+    fn refine_peak(
+        &self,
+        mut lo: f64,
+        mut hi: f64,
+        sample_tau: f64,
+        sample_value: f64,
+    ) -> (f64, f64) {
+        let slope_lo = self.jet(lo).slope;
+        let slope_hi = self.jet(hi).slope;
+        if !(slope_lo > 0.0 && slope_hi < 0.0) {
+            // No interior stationary point in the bracket: the maximum is at a sample or an end.
+            let candidates = [
+                (sample_tau, sample_value),
+                (hi, self.jet(hi).value),
+                (lo, self.jet(lo).value),
+            ];
+            return candidates
+                .into_iter()
+                .fold(
+                    (sample_tau, sample_value),
+                    |b, c| if c.1 > b.1 { c } else { b },
+                );
+        }
+        let mut tau = sample_tau.clamp(lo, hi);
+        for _ in 0..100 {
+            let jet = self.jet(tau);
+            if jet.slope > 0.0 {
+                lo = tau;
+            } else {
+                hi = tau;
+            }
+            let newton = tau - jet.slope / jet.curvature;
+            let next = if newton > lo && newton < hi && newton.is_finite() {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            if (next - tau).abs() <= 4.0 * f64::EPSILON * tau || hi - lo <= 4.0 * f64::EPSILON * hi
+            {
+                tau = next;
+                break;
+            }
+            tau = next;
+        }
+        (tau, self.jet(tau).value)
     }
+
+    /// Contact force (N) at time t (s); zero from `contact_end` on, when given.
+    pub fn contact_force(&self, t: f64, contact_end: Option<f64>) -> f64 {
+        if contact_end.is_some_and(|end| t >= end) || t <= 0.0 {
+            return 0.0;
+        }
+        self.jet(t * self.omega).value * self.force_scale
+    }
+
+    /// The contact force without the contact-end cut-off (the model's F(t), possibly negative).
+    pub fn model_force(&self, t: f64) -> f64 {
+        if t <= 0.0 {
+            return 0.0;
+        }
+        self.jet(t * self.omega).value * self.force_scale
+    }
+
+    /// dF/dt (N/s) of the model force at t > 0.
+    pub fn model_force_rate(&self, t: f64) -> f64 {
+        self.jet(t * self.omega).slope * self.force_scale * self.omega
+    }
+
+    /// Contact force (N) at t_k = k * step, k = 0..samples; zero from `contact_end` on.
+    pub fn force_on_grid(&self, step: f64, samples: usize, contact_end: Option<f64>) -> Vec<f64> {
+        let active = match contact_end {
+            Some(end) if step > 0.0 => ((end / step).ceil() as usize).min(samples),
+            Some(_) => 1,
+            None => samples,
+        };
+        let mut out: Vec<f64> = self
+            .scaled_grid(step * self.omega, active)
+            .map(|g| g * self.force_scale)
+            .collect();
+        if let Some(first) = out.first_mut() {
+            *first = 0.0;
+        }
+        // The last grid point inside the contact may round onto the end itself.
+        if let (Some(end), Some(last)) = (contact_end, out.len().checked_sub(1)) {
+            if last as f64 * step >= end {
+                out[last] = 0.0;
+            }
+        }
+        out.resize(samples, 0.0);
+        out
+    }
+
+    /// Poles of F_bar on the principal sheet (1/s), conjugates included.
     pub fn poles(&self) -> &[Complex64] {
         &self.poles
+    }
+
+    /// The Laplace transform F_bar(p) of the contact force (N s) at a complex p on the
+    /// principal sheet, for independent checks of the inversion.
+    pub fn transform_at(&self, p: Complex64) -> Complex64 {
+        let q = p / self.omega;
+        let u = q.ln();
+        let value = self.transform.at_log(u);
+        self.transform.numerator(q) / value.d * self.force_scale / self.omega
+    }
+
+    /// Number of nodes of the discretised cut integral (0 for gamma = 1).
+    pub fn cut_nodes(&self) -> usize {
+        self.cut.s.len()
+    }
+}
+
+/// Streams G(k step), k = 0..count, updating each exponential by one multiplication.
+struct GridWalk<'a> {
+    solution: &'a Solution,
+    pole_power: Vec<Complex64>,
+    pole_ratio: Vec<Complex64>,
+    cut_power: Vec<f64>,
+    cut_ratio: Vec<f64>,
+    active: usize,
+    k: usize,
+    count: usize,
+    step: f64,
+}
+
+impl<'a> GridWalk<'a> {
+    fn new(solution: &'a Solution, step: f64, count: usize) -> Self {
+        Self {
+            solution,
+            pole_power: solution
+                .terms
+                .iter()
+                .map(|t| t.residue * t.weight)
+                .collect(),
+            pole_ratio: solution.terms.iter().map(|t| (t.q * step).exp()).collect(),
+            cut_power: solution.cut.c.clone(),
+            cut_ratio: solution.cut.s.iter().map(|s| (-s * step).exp()).collect(),
+            active: solution.cut.s.len(),
+            k: 0,
+            count,
+            step,
+        }
+    }
+}
+
+impl Iterator for GridWalk<'_> {
+    type Item = f64;
+
+    fn next(&mut self) -> Option<f64> {
+        if self.k >= self.count {
+            return None;
+        }
+        let tau = self.k as f64 * self.step;
+        let s = &self.solution.cut.s;
+        while self.active > 0 && s[self.active - 1] * tau > NEGLIGIBLE_DECAY {
+            self.active -= 1;
+        }
+        let mut value = 0.0;
+        for (power, ratio) in self.pole_power.iter_mut().zip(&self.pole_ratio) {
+            value += power.re;
+            *power *= ratio;
+        }
+        let n = self.active;
+        let mut cut = 0.0;
+        for (power, ratio) in self.cut_power[..n].iter_mut().zip(&self.cut_ratio[..n]) {
+            cut += *power;
+            *power *= ratio;
+        }
+        self.k += 1;
+        Some(value + cut)
     }
 }

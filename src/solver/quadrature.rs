@@ -1,0 +1,271 @@
+//! The branch-cut integral, discretised once per scenario.
+//!
+//! ```text
+//! G_cut(tau) = -(1/pi) int_0^inf Im[M/D](s e^{+i pi}) e^{-s tau} ds
+//!            = int h(x) e^{-e^x tau} dx,     h(x) = -(1/pi) Im[M/D](-e^x) e^x
+//!           ~= sum_j c_j e^{-s_j tau},       s_j = e^{x_j},  c_j = w_j h(x_j)
+//! ```
+//!
+//! The nodes come from adaptive 15-point Gauss-Kronrod panels in x = ln s, refined until the
+//! estimated error of int h dx is below a tolerance relative to the size of G. For Re(z) >= 0,
+//! |e^{-z}| <= 1, so e^{-s tau} is bounded by 1 in the strip |Im x| <= pi/2 for every tau >= 0:
+//! a rule that integrates h accurately integrates h e^{-s tau} accurately too, and one set of
+//! nodes serves every time point. Panels start split at ln b1, ln b2 and graded geometrically
+//! towards every near-lip zero (principal or second sheet), where h has a spike as narrow as the
+//! zero's distance from the lip.
+
+use super::transform::Transform;
+use super::SolveError;
+
+/// Kronrod nodes (the odd ones, from the end, are the 7-point Gauss nodes) on [-1, 1].
+const KRONROD_NODES: [f64; 8] = [
+    0.991_455_371_120_812_639_206_854_697_526_329,
+    0.949_107_912_342_758_524_526_189_684_047_851,
+    0.864_864_423_359_769_072_789_712_788_640_926,
+    0.741_531_185_599_394_439_863_864_773_280_788,
+    0.586_087_235_467_691_130_294_144_845_693_013,
+    0.405_845_151_377_397_166_906_606_412_076_961,
+    0.207_784_955_007_898_467_600_689_403_773_245,
+    0.0,
+];
+const KRONROD_WEIGHTS: [f64; 8] = [
+    0.022_935_322_010_529_224_963_732_008_058_970,
+    0.063_092_092_629_978_553_290_700_663_189_204,
+    0.104_790_010_322_250_183_839_876_322_541_518,
+    0.140_653_259_715_525_918_745_189_590_510_238,
+    0.169_004_726_639_267_902_826_583_426_598_550,
+    0.190_350_578_064_785_409_913_256_402_421_014,
+    0.204_432_940_075_298_892_414_161_999_234_649,
+    0.209_482_141_084_727_828_012_999_174_891_714,
+];
+/// 7-point Gauss weights for KRONROD_NODES[1], [3], [5], [7].
+const GAUSS_WEIGHTS: [f64; 4] = [
+    0.129_484_966_168_869_693_270_611_432_679_082,
+    0.279_705_391_489_276_667_901_467_771_423_780,
+    0.381_830_050_505_118_944_950_369_775_488_975,
+    0.417_959_183_673_469_387_755_102_040_816_327,
+];
+
+/// One Gauss-Kronrod panel: its nodes' contributions and error estimate.
+#[derive(Debug, Clone)]
+struct Panel {
+    lo: f64,
+    hi: f64,
+    nodes: [(f64, f64); 15],
+    integral: f64,
+    absolute: f64,
+    error: f64,
+}
+
+fn panel(h: &impl Fn(f64) -> f64, lo: f64, hi: f64) -> Panel {
+    let centre = 0.5 * (lo + hi);
+    let half = 0.5 * (hi - lo);
+    let mut nodes = [(0.0, 0.0); 15];
+    let mut weights = [0.0; 15];
+    let mut values = [0.0; 15];
+    let mut gauss = 0.0;
+    let mut k = 0;
+    for (i, (&xk, &wk)) in KRONROD_NODES.iter().zip(&KRONROD_WEIGHTS).enumerate() {
+        let offsets: &[f64] = if xk == 0.0 { &[0.0] } else { &[-xk, xk] };
+        for &offset in offsets {
+            let x = centre + half * offset;
+            let value = h(x);
+            nodes[k] = (x, wk * half * value);
+            weights[k] = wk * half;
+            values[k] = value;
+            k += 1;
+            if i % 2 == 1 {
+                gauss += GAUSS_WEIGHTS[i / 2] * half * value;
+            }
+        }
+    }
+    let kronrod: f64 = nodes.iter().map(|n| n.1).sum();
+    let absolute: f64 = nodes.iter().map(|n| n.1.abs()).sum();
+    // QUADPACK's error estimate for the 15-point rule.
+    let mean = kronrod / (2.0 * half);
+    let spread: f64 = weights
+        .iter()
+        .zip(&values)
+        .map(|(w, v)| w * (v - mean).abs())
+        .sum();
+    let raw = (kronrod - gauss).abs();
+    let error = if spread > 0.0 && raw > 0.0 {
+        spread * (200.0 * raw / spread).powf(1.5).min(1.0)
+    } else {
+        raw
+    };
+    Panel {
+        lo,
+        hi,
+        nodes,
+        integral: kronrod,
+        absolute,
+        error: error.max(f64::EPSILON * 50.0 * absolute),
+    }
+}
+
+/// The discretised cut: nodes s_j (ascending) and coefficients c_j.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct CutRule {
+    pub s: Vec<f64>,
+    pub c: Vec<f64>,
+    /// Estimated absolute error of int h dx.
+    pub error: f64,
+}
+
+/// Largest ln s used: beyond it P(q) ~ s^3 would approach overflow.
+const X_LIMIT: f64 = 200.0;
+
+/// Builds the rule. `scale` is the size of G (for the tolerance); `features` are (ln s, width)
+/// of near-lip zeros; `splits` extra panel boundaries.
+pub(crate) fn cut_rule(
+    transform: &Transform,
+    scale: f64,
+    features: &[(f64, f64)],
+    splits: &[f64],
+) -> Result<CutRule, SolveError> {
+    let h = |x: f64| transform.cut_density(x.exp());
+    let g = transform.gamma;
+    let tolerance = 1e-15 * scale;
+    // Tails: h ~ s^(1+g) as s -> 0 and h ~ s^-(1+g) as s -> inf; integrate out until the
+    // remaining tail, |h(x)| / (1 + g), is negligible.
+    let mut centre_lo = 0.0f64;
+    let mut centre_hi = 0.0f64;
+    for &(x, _) in features {
+        centre_lo = centre_lo.min(x);
+        centre_hi = centre_hi.max(x);
+    }
+    for &x in splits {
+        centre_lo = centre_lo.min(x);
+        centre_hi = centre_hi.max(x);
+    }
+    let tail = |x: f64| h(x).abs() / (1.0 + g);
+    let mut lo = centre_lo - 4.0;
+    while lo > -X_LIMIT && !(tail(lo) < 1e-3 * tolerance && tail(lo - 1.0) < 1e-3 * tolerance) {
+        lo -= 2.0;
+    }
+    let mut hi = centre_hi + 4.0;
+    while hi < X_LIMIT && !(tail(hi) < 1e-3 * tolerance && tail(hi + 1.0) < 1e-3 * tolerance) {
+        hi += 2.0;
+    }
+
+    // Initial partition: coarse panels plus graded refinement towards each feature.
+    let mut edges: Vec<f64> = Vec::new();
+    let coarse = 2.0;
+    let mut x = lo;
+    while x < hi {
+        edges.push(x);
+        x += coarse;
+    }
+    edges.push(hi);
+    for &split in splits {
+        if split > lo && split < hi {
+            edges.push(split);
+        }
+    }
+    for &(centre, width) in features {
+        if centre <= lo || centre >= hi {
+            continue;
+        }
+        edges.push(centre);
+        let mut offset = width.max(1e-13);
+        while offset < coarse {
+            edges.push(centre - offset);
+            edges.push(centre + offset);
+            offset *= 3.0;
+        }
+    }
+    edges.retain(|e| *e >= lo && *e <= hi);
+    edges.sort_by(f64::total_cmp);
+    edges.dedup_by(|a, b| (*a - *b).abs() < 1e-14 * (1.0 + a.abs()));
+
+    let mut panels: Vec<Panel> = edges.windows(2).map(|w| panel(&h, w[0], w[1])).collect();
+    let max_panels = 400;
+    loop {
+        let total_error: f64 = panels.iter().map(|p| p.error).sum();
+        let absolute: f64 = panels.iter().map(|p| p.absolute).sum();
+        let target = tolerance.max(1e-15 * absolute);
+        if total_error <= target {
+            break;
+        }
+        if panels.len() >= max_panels {
+            if total_error > 1e-9 * scale.max(absolute) {
+                return Err(SolveError::Accuracy("branch-cut integral"));
+            }
+            break;
+        }
+        let (worst, _) = panels.iter().enumerate().fold((0, -1.0), |best, (i, p)| {
+            if p.error > best.1 {
+                (i, p.error)
+            } else {
+                best
+            }
+        });
+        let p = panels.swap_remove(worst);
+        let mid = 0.5 * (p.lo + p.hi);
+        panels.push(panel(&h, p.lo, mid));
+        panels.push(panel(&h, mid, p.hi));
+    }
+    let mut nodes: Vec<(f64, f64)> = panels
+        .iter()
+        .flat_map(|p| p.nodes.iter().copied())
+        .filter(|&(_, c)| c != 0.0)
+        .map(|(x, c)| (x.exp(), c))
+        .collect();
+    if nodes.iter().any(|(s, c)| !s.is_finite() || !c.is_finite()) {
+        return Err(SolveError::NonFinite("branch-cut integrand"));
+    }
+    nodes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(CutRule {
+        s: nodes.iter().map(|n| n.0).collect(),
+        c: nodes.iter().map(|n| n.1).collect(),
+        error: panels.iter().map(|p| p.error).sum(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kronrod_rule_is_exact_to_degree_22_and_gauss_to_13() {
+        for degree in 0..=24u32 {
+            let f = |x: f64| x.powi(degree as i32) + 0.5 * x.powi(degree.saturating_sub(1) as i32);
+            let exact = |d: u32| {
+                if d % 2 == 1 {
+                    0.0
+                } else {
+                    2.0 / (d as f64 + 1.0)
+                }
+            };
+            let expected = exact(degree) + 0.5 * exact(degree.saturating_sub(1));
+            let p = panel(&f, -1.0, 1.0);
+            let gauss: f64 = (0..4)
+                .map(|i| {
+                    let x = KRONROD_NODES[2 * i + 1];
+                    let w = GAUSS_WEIGHTS[i];
+                    if x == 0.0 {
+                        w * f(0.0)
+                    } else {
+                        w * (f(x) + f(-x))
+                    }
+                })
+                .sum();
+            if degree <= 22 {
+                assert!(
+                    (p.integral - expected).abs() < 1e-14,
+                    "Kronrod degree {degree}"
+                );
+            }
+            if degree <= 13 {
+                assert!((gauss - expected).abs() < 1e-14, "Gauss degree {degree}");
+            }
+            if degree == 24 {
+                assert!(
+                    (p.integral - expected).abs() > 1e-12,
+                    "degree 24 should not be exact"
+                );
+            }
+        }
+    }
+}

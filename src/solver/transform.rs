@@ -1,0 +1,226 @@
+//! The Laplace transform of the contact force in scaled variables.
+//!
+//! With Omega = sqrt(Winf_1 + Winf_2), q = p / Omega, b_a = B_a / Omega, w_a = W0_a / Omega^2,
+//! x = q^gamma (principal branch), a = (tau_eps Omega)^gamma and c = (tau_sig Omega)^gamma = a / xi,
+//! xi = E0 / E_inf, dividing (37) and its numerator by Omega^3 (1 + (p tau_sig)^gamma) gives
+//!
+//! ```text
+//! F_bar(p) = (E0 / Omega^2) M(q) / D(q)
+//! D(q)     = P(q) rho(x) + L(q)
+//! P(q)     = q (q + b1)(q + b2),   L(q) = (w1 + w2) q + w2 b1 + w1 b2
+//! M(q)     = (V02 - V01) q + V02 b1 - V01 b2
+//! rho(x)   = (1 + a x) / (1 + c x) = xi + (1 - xi) / (1 + c x)
+//! F(t)     = (E0 / Omega) G(Omega t),   G = inverse Laplace transform of M / D
+//! ```
+//!
+//! Zeros of D are the zeros of f_hat of (37) (the factor 1 + (p tau_sig)^gamma has none on the
+//! principal sheet for gamma < 1). When b1 = b2 = b, q = -b is a common zero of D and M (a
+//! removable singularity on the cut); it is divided out exactly:
+//!
+//! ```text
+//! P(q) = q (q + b),   L = w1 + w2,   M = V02 - V01
+//! ```
+
+use num_complex::Complex64;
+
+/// Coefficients of the scaled transform M / D.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Transform {
+    /// P(q), ascending coefficients, degree `p_degree`.
+    pub p: [f64; 4],
+    pub p_degree: usize,
+    /// L(q) = l[0] + l[1] q.
+    pub l: [f64; 2],
+    /// M(q) = m[0] + m[1] q.
+    pub m: [f64; 2],
+    pub gamma: f64,
+    pub xi: f64,
+    /// a = (tau_eps Omega)^gamma and c = a / xi.
+    pub a: f64,
+    pub c: f64,
+    pub b1: f64,
+    pub b2: f64,
+}
+
+/// Values of D and its derivatives at one point.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct DValue {
+    pub d: Complex64,
+    /// dD/du with q = e^u.
+    pub d_du: Complex64,
+    /// |P rho| + |L|, the size of the terms that cancel at a zero.
+    pub magnitude: f64,
+}
+
+fn horner_c(coefficients: &[f64], q: Complex64) -> Complex64 {
+    coefficients
+        .iter()
+        .rev()
+        .fold(Complex64::new(0.0, 0.0), |acc, &c| acc * q + c)
+}
+
+fn derivative_c(coefficients: &[f64], q: Complex64) -> Complex64 {
+    coefficients
+        .iter()
+        .enumerate()
+        .skip(1)
+        .rev()
+        .fold(Complex64::new(0.0, 0.0), |acc, (k, &c)| {
+            acc * q + c * k as f64
+        })
+}
+
+impl Transform {
+    /// Builds the scaled transform. `equal_damping` selects the reduced form.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        b1: f64,
+        b2: f64,
+        w1: f64,
+        w2: f64,
+        v1: f64,
+        v2: f64,
+        gamma: f64,
+        xi: f64,
+        scaled_tau_eps: f64,
+    ) -> Self {
+        let a = scaled_tau_eps.powf(gamma);
+        let c = a / xi;
+        let closing = v2 - v1;
+        if b1 == b2 {
+            Self {
+                p: [0.0, b1, 1.0, 0.0],
+                p_degree: 2,
+                l: [w1 + w2, 0.0],
+                m: [closing, 0.0],
+                gamma,
+                xi,
+                a,
+                c,
+                b1,
+                b2,
+            }
+        } else {
+            Self {
+                p: [0.0, b1 * b2, b1 + b2, 1.0],
+                p_degree: 3,
+                l: [w2 * b1 + w1 * b2, w1 + w2],
+                m: [v2 * b1 - v1 * b2, closing],
+                gamma,
+                xi,
+                a,
+                c,
+                b1,
+                b2,
+            }
+        }
+    }
+
+    fn p_coefficients(&self) -> &[f64] {
+        &self.p[..=self.p_degree]
+    }
+
+    /// rho and d rho / dx at x = q^gamma.
+    fn rho(&self, x: Complex64) -> (Complex64, Complex64) {
+        let denominator = 1.0 + self.c * x;
+        let relaxing = (1.0 - self.xi) / denominator;
+        let rho = relaxing + self.xi;
+        let rho_x = -relaxing * self.c / denominator;
+        (rho, rho_x)
+    }
+
+    /// D and dD/du at q = e^u, x = e^(gamma u): u's imaginary part selects the sheet.
+    pub fn at_log(&self, u: Complex64) -> DValue {
+        let q = u.exp();
+        let x = (u * self.gamma).exp();
+        self.at(q, x)
+    }
+
+    /// D and dD/du at a point q with its power x = q^gamma given explicitly.
+    pub fn at(&self, q: Complex64, x: Complex64) -> DValue {
+        let (rho, rho_x) = self.rho(x);
+        let p = horner_c(self.p_coefficients(), q);
+        let dp = derivative_c(self.p_coefficients(), q);
+        let l = Complex64::new(self.l[0], 0.0) + q * self.l[1];
+        let d = p * rho + l;
+        // dD/du = q dD/dq, with dx/du = gamma x.
+        let d_du = q * dp * rho + p * rho_x * x * self.gamma + q * self.l[1];
+        DValue {
+            d,
+            d_du,
+            magnitude: (p * rho).norm() + l.norm(),
+        }
+    }
+
+    /// M(q).
+    pub fn numerator(&self, q: Complex64) -> Complex64 {
+        Complex64::new(self.m[0], 0.0) + q * self.m[1]
+    }
+
+    /// -(1/pi) Im[M/D](s e^{+i pi}) s: the cut integrand in x = ln s at t = 0.
+    ///
+    /// The point is built on the upper lip explicitly (arg q = +pi, x = s^g e^{i g pi}), never by
+    /// rounding e^{i pi}, which may land on the lower lip.
+    pub fn cut_density(&self, s: f64) -> f64 {
+        let (sin_gp, cos_gp) = (self.gamma * std::f64::consts::PI).sin_cos();
+        let sg = s.powf(self.gamma);
+        let x = Complex64::new(sg * cos_gp, sg * sin_gp);
+        let q = Complex64::new(-s, 0.0);
+        let (rho, _) = self.rho(x);
+        let p: f64 = self
+            .p_coefficients()
+            .iter()
+            .rev()
+            .fold(0.0, |acc, &c| acc * -s + c);
+        let d = rho * p + (self.l[0] - s * self.l[1]);
+        let m = self.numerator(q).re;
+        // Im(m / d) = -m Im(d) / |d|^2 for real m.
+        let im = -m * d.im / d.norm_sqr();
+        -im * s / std::f64::consts::PI
+    }
+
+    /// The polynomial of the gamma = 1 case: f(q) = P(q)(1 + a q) + L(q)(1 + c q), numerator
+    /// N(q) = M(q)(1 + c q); when a = c the common factor 1 + a q is divided out.
+    pub fn polynomial_form(&self) -> (Vec<f64>, Vec<f64>) {
+        let p = self.p_coefficients();
+        let l = &self.l;
+        let m = &self.m;
+        let mut f = vec![0.0; p.len() + 1];
+        let mut n = vec![0.0; 3];
+        if self.a == self.c {
+            for (i, &pi) in p.iter().enumerate() {
+                f[i] += pi;
+            }
+            f[0] += l[0];
+            f[1] += l[1];
+            n[0] = m[0];
+            n[1] = m[1];
+        } else {
+            for (i, &pi) in p.iter().enumerate() {
+                f[i] += pi;
+                f[i + 1] += pi * self.a;
+            }
+            f[0] += l[0];
+            f[1] += l[1] + l[0] * self.c;
+            f[2] += l[1] * self.c;
+            n[0] = m[0];
+            n[1] = m[1] + m[0] * self.c;
+            n[2] = m[1] * self.c;
+        }
+        while f.len() > 1 && *f.last().unwrap_or(&1.0) == 0.0 {
+            f.pop();
+        }
+        while n.len() > 1 && *n.last().unwrap_or(&1.0) == 0.0 {
+            n.pop();
+        }
+        (f, n)
+    }
+}
+
+/// Evaluates a real polynomial (ascending coefficients) and its derivative at a complex point.
+pub(crate) fn polynomial_and_derivative(
+    coefficients: &[f64],
+    q: Complex64,
+) -> (Complex64, Complex64) {
+    (horner_c(coefficients, q), derivative_c(coefficients, q))
+}
