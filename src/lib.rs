@@ -7,6 +7,8 @@
 //! `POST /impact` and `head-impact solve`.
 #![forbid(unsafe_code)]
 
+pub mod api;
+pub mod config;
 pub mod model;
 pub mod solver;
 

@@ -1,1 +1,170 @@
-fn main() {}
+//! `head-impact`: the service (default), a one-shot solver, the OpenAPI document and a
+//! health probe for container healthchecks.
+#![forbid(unsafe_code)]
+
+use clap::{Parser, Subcommand};
+use head_impact::api::{self, Application};
+use head_impact::config::Settings;
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Duration;
+
+#[derive(Parser)]
+#[command(version, about)]
+struct Cli {
+    /// TOML file overriding config/default.toml (environment variables
+    /// HEAD_IMPACT_<SECTION>__<KEY> override both).
+    #[arg(long, global = true, value_name = "FILE")]
+    config: Option<PathBuf>,
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Serve the HTTP API (the default when no subcommand is given).
+    Serve,
+    /// Solve one request (JSON file, or - for stdin); print the exact body POST /impact
+    /// answers. Invalid input or a solver refusal: the problem JSON on stderr, exit status 2.
+    Solve {
+        /// Request JSON file, or - for standard input.
+        file: PathBuf,
+    },
+    /// Print the OpenAPI 3.1 document (the content of openapi/openapi.json).
+    Openapi,
+    /// Exit 0 if GET /health on the configured (or given) address answers 200, else 1.
+    HealthCheck {
+        /// Address to probe; default server.bind (0.0.0.0 / :: are probed on loopback).
+        #[arg(long, value_name = "HOST:PORT")]
+        addr: Option<SocketAddr>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command.unwrap_or(Command::Serve) {
+        Command::Openapi => {
+            print_bytes(api::openapi::document_json().as_bytes());
+            ExitCode::SUCCESS
+        }
+        Command::Serve => match settings(cli.config.as_deref()) {
+            Ok(s) => serve(&s),
+            Err(code) => code,
+        },
+        Command::Solve { file } => match settings(cli.config.as_deref()) {
+            Ok(s) => solve(&s, &file),
+            Err(code) => code,
+        },
+        Command::HealthCheck { addr } => match settings(cli.config.as_deref()) {
+            Ok(s) => health_check(addr.unwrap_or(s.server.bind)),
+            Err(code) => code,
+        },
+    }
+}
+
+fn settings(file: Option<&Path>) -> Result<Settings, ExitCode> {
+    Settings::from_env(file).map_err(|e| {
+        eprintln!("head-impact: {e}");
+        ExitCode::FAILURE
+    })
+}
+
+fn print_bytes(bytes: &[u8]) {
+    let mut out = std::io::stdout().lock();
+    // A closed pipe (`| head`) is not an error worth a panic.
+    let _ = out.write_all(bytes).and_then(|()| out.flush());
+}
+
+fn serve(settings: &Settings) -> ExitCode {
+    if let Err(e) = api::init_tracing(&settings.log) {
+        eprintln!("head-impact: {e}");
+        return ExitCode::FAILURE;
+    }
+    let runtime = match tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+    {
+        Ok(rt) => rt,
+        Err(e) => {
+            eprintln!("head-impact: cannot start the runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let result = runtime.block_on(async {
+        let app = Application::build(settings)
+            .await
+            .map_err(|e| anyhow::anyhow!("cannot listen on {}: {e}", settings.server.bind))?;
+        app.run_until_stopped().await?;
+        anyhow::Ok(())
+    });
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!(error = %e, "server failed");
+            eprintln!("head-impact: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn solve(settings: &Settings, file: &Path) -> ExitCode {
+    let body = if file == Path::new("-") {
+        let mut buf = Vec::new();
+        std::io::stdin().read_to_end(&mut buf).map(|_| buf)
+    } else {
+        std::fs::read(file)
+    };
+    let body = match body {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("head-impact: cannot read {}: {e}", file.display());
+            return ExitCode::FAILURE;
+        }
+    };
+    match api::solve_body(&body, &settings.request_limits()) {
+        Ok(answer) => {
+            print_bytes(&answer);
+            ExitCode::SUCCESS
+        }
+        Err(problem) => {
+            let mut err = std::io::stderr().lock();
+            let _ = err.write_all(&problem.to_json()).and_then(|()| err.flush());
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn health_check(mut addr: SocketAddr) -> ExitCode {
+    if addr.ip().is_unspecified() {
+        addr.set_ip(match addr {
+            SocketAddr::V4(_) => std::net::Ipv4Addr::LOCALHOST.into(),
+            SocketAddr::V6(_) => std::net::Ipv6Addr::LOCALHOST.into(),
+        });
+    }
+    let probe = || -> std::io::Result<bool> {
+        let timeout = Duration::from_secs(3);
+        let mut stream = TcpStream::connect_timeout(&addr, timeout)?;
+        stream.set_read_timeout(Some(timeout))?;
+        stream.set_write_timeout(Some(timeout))?;
+        write!(
+            stream,
+            "GET /health HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n"
+        )?;
+        let mut answer = String::new();
+        stream.read_to_string(&mut answer)?;
+        Ok(answer.starts_with("HTTP/1.1 200"))
+    };
+    match probe() {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => {
+            eprintln!("head-impact: GET http://{addr}/health did not answer 200");
+            ExitCode::FAILURE
+        }
+        Err(e) => {
+            eprintln!("head-impact: GET http://{addr}/health failed: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

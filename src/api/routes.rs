@@ -1,0 +1,291 @@
+//! The endpoints.
+
+use super::cache::{Answer, InternalError};
+use super::problem::Problem;
+use super::schema::Health;
+use super::AppState;
+use crate::model::ImpactRequest;
+use axum::body::Body;
+use axum::extract::{Request, State};
+use axum::http::{header, HeaderMap, HeaderValue, Uri};
+use axum::response::{IntoResponse, Response};
+use bytes::Bytes;
+use http_body_util::BodyExt;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Name of the RFC 9211 header on every POST /impact answer.
+pub const CACHE_STATUS: &str = "cache-status";
+/// `Cache-Status` of an answer served from the cache.
+pub const CACHE_HIT: &str = "head-impact; hit";
+/// `Cache-Status` of an answer computed for this request (or not cacheable at all).
+pub const CACHE_MISS: &str = "head-impact; fwd=miss";
+
+/// Bodies larger than this are parsed on the blocking pool, not on an async worker.
+const PARSE_INLINE_BYTES: usize = 64 * 1024;
+
+/// Computes the contact force of one impact.
+///
+/// The answer is cached on the validated parameter set (numbers compared by value, field order
+/// and formatting irrelevant); `Cache-Status` says whether this answer came from the cache.
+#[utoipa::path(
+    post,
+    path = "/impact",
+    tag = "impact",
+    operation_id = "impact",
+    request_body(
+        content = super::schema::ImpactRequest,
+        content_type = "application/json",
+        description = "The impact scenario and output options (SI units)."
+    ),
+    responses(
+        (status = 200, description = "The contact force history and its summary figures.",
+            body = crate::model::response::ImpactResponse, content_type = "application/json",
+            headers(
+                ("Cache-Status" = String, description = "RFC 9211: `head-impact; hit` (served from the cache) or `head-impact; fwd=miss` (computed for this request)."),
+                ("x-request-id" = String, description = "The request's id (the client's, or a new UUID).")
+            )),
+        (status = 400, description = "The body is not valid JSON (`malformed-json`), or could not be read (`unreadable-body`).",
+            body = Problem, content_type = "application/problem+json"),
+        (status = 405, description = "Only POST is allowed on this path (`method-not-allowed`); `Allow` lists the methods.",
+            body = Problem, content_type = "application/problem+json"),
+        (status = 408, description = "The request did not complete within server.request_timeout_ms (`timeout`).",
+            body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "The body is larger than server.body_limit_bytes (`payload-too-large`).",
+            body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Content-Type is missing or not JSON (`unsupported-media-type`).",
+            body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "The JSON breaks rules of the contract, every violation listed in `errors` (`invalid-request`, unknown fields included); or the solver cannot give a trustworthy answer for these parameters (`solver-refused`).",
+            body = Problem, content_type = "application/problem+json"),
+        (status = 500, description = "A bug; the cause is logged with the request id (`internal`).",
+            body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Too many requests in flight (`overloaded`); retry after `Retry-After` seconds.",
+            body = Problem, content_type = "application/problem+json",
+            headers(("Retry-After" = u64, description = "Seconds to wait before retrying."))),
+    )
+)]
+pub async fn impact(State(state): State<AppState>, request: Request) -> Response {
+    let (response, hit) = match answer(&state, request).await {
+        Ok((Answer::Solved(body), hit)) => (
+            (
+                [(
+                    header::CONTENT_TYPE,
+                    HeaderValue::from_static("application/json"),
+                )],
+                body,
+            )
+                .into_response(),
+            hit,
+        ),
+        Ok((Answer::Refused(detail), hit)) => (
+            Problem::solver_refused(detail.as_ref()).into_response(),
+            hit,
+        ),
+        Err(problem) => (problem.into_response(), false),
+    };
+    with_cache_status(response, hit)
+}
+
+/// Sets `Cache-Status` on a POST /impact answer.
+pub fn with_cache_status(mut response: Response, hit: bool) -> Response {
+    let value = if hit { CACHE_HIT } else { CACHE_MISS };
+    response
+        .headers_mut()
+        .insert(CACHE_STATUS, HeaderValue::from_static(value));
+    response
+}
+
+async fn answer(state: &AppState, request: Request) -> Result<(Answer, bool), Problem> {
+    let (parts, body) = request.into_parts();
+    check_content_type(&parts.headers)?;
+    let bytes = read_body(&parts.headers, body, state.inner.body_limit).await?;
+    let limits = state.inner.limits;
+    let parsed = if bytes.len() <= PARSE_INLINE_BYTES {
+        ImpactRequest::from_json_slice(&bytes, &limits)
+    } else {
+        tokio::task::spawn_blocking(move || ImpactRequest::from_json_slice(&bytes, &limits))
+            .await
+            .map_err(|e| {
+                tracing::error!(error = %e, "request parsing task failed");
+                Problem::internal()
+            })?
+    };
+    let key = Arc::new(parsed?);
+    let (answer, hit) = state
+        .inner
+        .cache
+        .get_or_compute(key.clone(), solve(state.clone(), key))
+        .await
+        .map_err(|e| {
+            tracing::error!(error = %e, "solve failed");
+            Problem::internal()
+        })?;
+    if hit {
+        state.inner.metrics.cache_hit();
+    } else {
+        state.inner.metrics.cache_miss();
+    }
+    Ok((answer, hit))
+}
+
+/// Accepts `application/json` and `application/<anything>+json`, with parameters.
+fn check_content_type(headers: &HeaderMap) -> Result<(), Problem> {
+    let Some(value) = headers.get(header::CONTENT_TYPE) else {
+        return Err(Problem::unsupported_media_type(None));
+    };
+    let text = value.to_str().unwrap_or("(not text)");
+    let essence = text
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    let json = essence == "application/json"
+        || (essence.starts_with("application/") && essence.ends_with("+json"));
+    if json {
+        Ok(())
+    } else {
+        Err(Problem::unsupported_media_type(Some(text)))
+    }
+}
+
+async fn read_body(headers: &HeaderMap, body: Body, limit: usize) -> Result<Bytes, Problem> {
+    let declared = headers
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse::<u64>().ok());
+    if declared.is_some_and(|n| n > limit as u64) {
+        return Err(Problem::payload_too_large(limit));
+    }
+    match http_body_util::Limited::new(body, limit).collect().await {
+        Ok(collected) => Ok(collected.to_bytes()),
+        Err(e) if e.is::<http_body_util::LengthLimitError>() => {
+            Err(Problem::payload_too_large(limit))
+        }
+        Err(e) => Err(Problem::unreadable_body(e.to_string())),
+    }
+}
+
+/// Solves on the blocking pool under the solver concurrency limit. The permit moves into the
+/// blocking task, so it is held for as long as the solve really runs, even if the request that
+/// started it has gone away.
+async fn solve(state: AppState, request: Arc<ImpactRequest>) -> Result<Answer, InternalError> {
+    let permit = state
+        .inner
+        .solver_permits
+        .clone()
+        .acquire_owned()
+        .await
+        .map_err(|e| InternalError(format!("solver pool closed: {e}")))?;
+    let metrics = state.inner.metrics.clone();
+    let job = tokio::task::spawn_blocking(move || {
+        let _permit = permit;
+        metrics.solver_started();
+        let start = Instant::now();
+        let result = crate::impact(&request);
+        metrics.solver_finished(start.elapsed(), result.is_ok());
+        match result {
+            Ok(response) => serde_json::to_vec(&response)
+                .map(|body| Answer::Solved(body.into()))
+                .map_err(|e| InternalError(format!("cannot serialize the answer: {e}"))),
+            Err(refusal) => Ok(Answer::Refused(refusal.to_string().into())),
+        }
+    });
+    match job.await {
+        Ok(result) => result,
+        Err(e) => {
+            state.inner.metrics.solver_failed();
+            let cause = if e.is_panic() {
+                format!(
+                    "the solver panicked: {}",
+                    panic_message(e.into_panic().as_ref())
+                )
+            } else {
+                format!("the solver task was cancelled: {e}")
+            };
+            Err(InternalError(cause))
+        }
+    }
+}
+
+/// The text of a panic payload.
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> &str {
+    payload
+        .downcast_ref::<&str>()
+        .copied()
+        .or_else(|| payload.downcast_ref::<String>().map(String::as_str))
+        .unwrap_or("(non-text panic payload)")
+}
+
+/// Liveness: answers while the process serves.
+#[utoipa::path(
+    get,
+    path = "/health",
+    tag = "operations",
+    operation_id = "health",
+    responses(
+        (status = 200, description = "The service is up.", body = Health),
+        (status = 405, description = "Only GET (and HEAD) are allowed.", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn health(State(state): State<AppState>) -> Response {
+    (
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/json"),
+        )],
+        state.inner.health.clone(),
+    )
+        .into_response()
+}
+
+/// Prometheus metrics (text exposition format 0.0.4).
+#[utoipa::path(
+    get,
+    path = "/metrics",
+    tag = "operations",
+    operation_id = "metrics",
+    responses(
+        (status = 200, description = "Request counts and latency histograms per route, method and status; cache hits, misses, entries and bytes; solver runs and time.",
+            body = String, content_type = "text/plain; version=0.0.4"),
+        (status = 405, description = "Only GET (and HEAD) are allowed.", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn metrics(State(state): State<AppState>) -> Response {
+    let gauges = state.inner.cache.gauges().await;
+    (
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("text/plain; version=0.0.4; charset=utf-8"),
+        )],
+        state.inner.metrics.render(gauges),
+    )
+        .into_response()
+}
+
+/// This OpenAPI 3.1 document (the committed `openapi/openapi.json`).
+#[utoipa::path(
+    get,
+    path = "/openapi.json",
+    tag = "operations",
+    operation_id = "openapi",
+    responses(
+        (status = 200, description = "The OpenAPI document.", body = Object, content_type = "application/json"),
+        (status = 405, description = "Only GET (and HEAD) are allowed.", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn openapi(State(state): State<AppState>) -> Response {
+    (
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/json"),
+        )],
+        state.inner.openapi.clone(),
+    )
+        .into_response()
+}
+
+/// 404 for every unknown path.
+pub async fn not_found(uri: Uri) -> Problem {
+    Problem::not_found(uri.path())
+}

@@ -1,0 +1,124 @@
+//! OpenAPI description of the POST /impact request body.
+//!
+//! The body is parsed and validated by [`crate::model::ImpactRequest::from_json_slice`], which
+//! reports every violated rule; these types only describe the same contract for the OpenAPI
+//! document (field names, units, ranges, examples). The integration tests check that the two
+//! agree: every reference request deserializes into [`ImpactRequest`] and the parser's list of
+//! known fields equals the properties here.
+#![allow(dead_code)]
+
+use serde::Deserialize;
+use utoipa::ToSchema;
+
+/// A POST /impact request: the head (body 1), the impactor (body 2), the contact law between
+/// them and, optionally, which times the force history is reported at. SI units throughout.
+/// Unknown fields are rejected (422) so that a misspelt key is never silently ignored.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "head": {
+        "radius": 0.08, "thickness": 0.007, "density": 1900, "youngs_modulus": 6500000000.0,
+        "poisson_ratio": 0.22, "velocity": 0.0
+    },
+    "impactor": {
+        "radius": 0.08, "thickness": 0.007, "density": 1900, "youngs_modulus": 6500000000.0,
+        "poisson_ratio": 0.22, "velocity": 3.0
+    },
+    "contact": {
+        "radius": 0.012, "e0": 5025000000.0, "e_inf": 5690000000.0, "gamma": 0.6, "tau_eps": 1e-06
+    }
+}))]
+pub struct ImpactRequest {
+    /// Body 1, the head (a thin spherical shell), struck at t = 0.
+    pub head: Shell,
+    /// Body 2, the impactor (a thin spherical shell); it must move faster along the line of
+    /// centres than the head (`impactor.velocity > head.velocity`) so that the bodies approach.
+    pub impactor: Shell,
+    /// The fractional standard linear solid of the contact disk between the bodies.
+    pub contact: Contact,
+    /// Which times the force history is reported at. Absent or null: 256 equally spaced times
+    /// from 0 to the contact duration.
+    pub output: Option<Output>,
+}
+
+/// One thin spherical shell (the head or the impactor). The example values are the head of the
+/// first worked example.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Shell {
+    /// Mid-surface radius R, in metres (m). Range: R > 0.
+    #[schema(exclusive_minimum = 0.0, example = 0.08)]
+    pub radius: f64,
+    /// Wall thickness h, in metres (m). Range: 0 < h < radius of the same shell.
+    #[schema(exclusive_minimum = 0.0, example = 0.007)]
+    pub thickness: f64,
+    /// Density rho, in kilograms per cubic metre (kg/m^3). Range: rho > 0.
+    #[schema(exclusive_minimum = 0.0, example = 1900)]
+    pub density: f64,
+    /// Young's modulus E, in pascals (Pa). Range: E > 0.
+    #[schema(exclusive_minimum = 0.0, example = 6500000000.0)]
+    pub youngs_modulus: f64,
+    /// Poisson's ratio nu, dimensionless (1). Range: -1 < nu < 0.5.
+    #[schema(exclusive_minimum = -1.0, exclusive_maximum = 0.5, example = 0.22)]
+    pub poisson_ratio: f64,
+    /// Initial velocity V0 along the line of centres, in metres per second (m/s). Range: any
+    /// finite number, with impactor.velocity > head.velocity.
+    #[schema(example = 0.0)]
+    pub velocity: f64,
+}
+
+/// The contact law, eq. (31): F + tau_eps^gamma D^gamma F = e0 (du + tau_sigma^gamma D^gamma du).
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Contact {
+    /// Contact-disk radius r0, in metres (m), constant in time. Range: 0 < r0 <= the smaller
+    /// of head.radius and impactor.radius.
+    #[schema(exclusive_minimum = 0.0, example = 0.012)]
+    pub radius: f64,
+    /// Relaxed stiffness E0 of the contact, in newtons per metre (N/m; the paper's "GPa"
+    /// figures enter as N/m). Range: e0 > 0.
+    #[schema(exclusive_minimum = 0.0, example = 5025000000.0)]
+    pub e0: f64,
+    /// Unrelaxed stiffness E_inf, in newtons per metre (N/m). Range: e_inf >= e0 (e_inf = e0
+    /// is a linear spring).
+    #[schema(exclusive_minimum = 0.0, example = 5690000000.0)]
+    pub e_inf: f64,
+    /// Fractional order gamma of the derivative, dimensionless (1). Range: 0 < gamma <= 1
+    /// (1 is the classical standard linear solid).
+    #[schema(exclusive_minimum = 0.0, maximum = 1.0, example = 0.6)]
+    pub gamma: f64,
+    /// Relaxation time tau_eps, in seconds (s). Range: tau_eps > 0.
+    #[schema(exclusive_minimum = 0.0, example = 1e-6)]
+    pub tau_eps: f64,
+}
+
+/// Output times: either an equally spaced grid (`samples`, `t_end`) or an explicit list
+/// (`times`), not both.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    /// Number of equally spaced times from 0 to t_end, both included, dimensionless count.
+    /// Range: integer, 2 <= samples <= limits.max_samples (65536 by default). Default 256.
+    #[schema(minimum = 2, maximum = 65536, example = 256)]
+    pub samples: Option<u32>,
+    /// End of the grid, in seconds (s). Range: t_end > 0. Default: the contact duration, or
+    /// the search horizon if the contact does not end.
+    #[schema(exclusive_minimum = 0.0, example = 2.5e-6)]
+    pub t_end: Option<f64>,
+    /// Explicit times, in seconds (s), answered in the order given. Range: every entry >= 0;
+    /// 1 to limits.max_times (65536 by default) entries. Excludes samples and t_end.
+    #[serde(default)]
+    #[schema(min_items = 1, max_items = 65536, example = json!([0.0, 1.0e-6, 2.0e-6]))]
+    pub times: Vec<f64>,
+}
+
+/// Liveness answer of GET /health.
+#[derive(Debug, serde::Serialize, ToSchema)]
+pub struct Health {
+    /// Always "ok" when the process answers.
+    #[schema(example = "ok")]
+    pub status: &'static str,
+    /// Version of the service (the crate version).
+    #[schema(example = "0.1.0")]
+    pub version: &'static str,
+}

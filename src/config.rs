@@ -1,0 +1,530 @@
+//! Service settings: `config/default.toml` (compiled in), then an optional TOML file, then
+//! `HEAD_IMPACT_<SECTION>__<KEY>` environment variables.
+//!
+//! Every layer is checked against the default layer: an unknown section or key, or a value of
+//! another type than the default's, is a [`ConfigError`] whose message is one line naming the
+//! key and where it came from.
+
+use crate::model::Limits;
+use serde::Deserialize;
+use std::net::SocketAddr;
+use std::path::Path;
+use std::time::Duration;
+use toml::{Table, Value};
+
+/// The compiled-in default configuration, every key commented.
+pub const DEFAULT_TOML: &str = include_str!("../config/default.toml");
+
+/// Prefix of the environment variables that override settings.
+pub const ENV_PREFIX: &str = "HEAD_IMPACT_";
+
+/// A configuration that cannot be used; its `Display` is one line.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("configuration error: {0}")]
+pub struct ConfigError(String);
+
+/// All settings of the service.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Settings {
+    pub server: ServerSettings,
+    pub limits: LimitSettings,
+    pub cache: CacheSettings,
+    pub solver: SolverSettings,
+    pub log: LogSettings,
+    pub cors: CorsSettings,
+}
+
+/// `[server]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServerSettings {
+    /// Listen address.
+    pub bind: SocketAddr,
+    /// Deadline of one POST /impact (ms).
+    pub request_timeout_ms: u64,
+    /// Largest request body (bytes).
+    pub body_limit_bytes: usize,
+    /// Most POST /impact requests at once; beyond it 503.
+    pub max_in_flight: usize,
+}
+
+/// `[limits]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitSettings {
+    pub max_samples: usize,
+    pub max_times: usize,
+}
+
+/// `[cache]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CacheSettings {
+    /// Memory budget (bytes); 0 = no caching.
+    pub max_bytes: u64,
+    /// Time to live (s); 0 = none.
+    pub ttl_seconds: u64,
+}
+
+/// `[solver]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSettings {
+    /// Concurrent solves; 0 = number of CPU cores.
+    pub max_concurrent: usize,
+}
+
+/// `[log]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LogSettings {
+    /// EnvFilter directive.
+    pub level: String,
+    /// Line format.
+    pub format: LogFormat,
+}
+
+/// Log line format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LogFormat {
+    Text,
+    Json,
+}
+
+/// `[cors]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CorsSettings {
+    /// Allowed origins; empty = CORS off.
+    pub allowed_origins: Vec<String>,
+}
+
+impl Default for Settings {
+    /// The settings of `config/default.toml` alone.
+    fn default() -> Self {
+        Settings::load(None, std::iter::empty()).expect("config/default.toml is valid")
+    }
+}
+
+impl Settings {
+    /// Loads the default layer, then `file` if given, then the `HEAD_IMPACT_*` variables of
+    /// `env` (other variables are ignored).
+    ///
+    /// # Errors
+    /// A one-line [`ConfigError`] for an unreadable or malformed file, an unknown key, a value
+    /// of the wrong type, or a value out of range.
+    pub fn load(
+        file: Option<&Path>,
+        env: impl IntoIterator<Item = (String, String)>,
+    ) -> Result<Self, ConfigError> {
+        let defaults: Table = DEFAULT_TOML
+            .parse()
+            .map_err(|e| ConfigError(format!("built-in default.toml: {e}")))?;
+        let mut merged = defaults.clone();
+        if let Some(path) = file {
+            let origin = path.display().to_string();
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| ConfigError(format!("cannot read config file {origin}: {e}")))?;
+            let layer: Table = text.parse().map_err(|e: toml::de::Error| {
+                let at = e
+                    .span()
+                    .map(|s| {
+                        let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
+                        format!(" at line {line}")
+                    })
+                    .unwrap_or_default();
+                ConfigError(format!(
+                    "config file {origin}{at}: {}",
+                    e.message().trim().replace('\n', " ")
+                ))
+            })?;
+            merge_file(&defaults, &mut merged, layer, &origin)?;
+        }
+        let mut env: Vec<(String, String)> = env
+            .into_iter()
+            .filter(|(k, _)| k.starts_with(ENV_PREFIX))
+            .collect();
+        env.sort();
+        for (name, raw) in env {
+            merge_env(&defaults, &mut merged, &name, &raw)?;
+        }
+        precheck(&merged)?;
+        let settings: Settings = Value::Table(merged)
+            .try_into()
+            .map_err(|e: toml::de::Error| ConfigError(e.message().trim().replace('\n', " ")))?;
+        settings.validate()?;
+        Ok(settings)
+    }
+
+    /// Loads as [`Settings::load`] with the process environment.
+    ///
+    /// # Errors
+    /// See [`Settings::load`].
+    pub fn from_env(file: Option<&Path>) -> Result<Self, ConfigError> {
+        Self::load(file, std::env::vars())
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |key: &str, why: &str| Err(ConfigError(format!("{key}: {why}")));
+        if self.server.request_timeout_ms == 0 {
+            return bad("server.request_timeout_ms", "must be greater than 0");
+        }
+        if self.server.body_limit_bytes == 0 {
+            return bad("server.body_limit_bytes", "must be greater than 0");
+        }
+        if self.server.max_in_flight == 0 {
+            return bad("server.max_in_flight", "must be greater than 0");
+        }
+        if self.limits.max_samples < 2 {
+            return bad("limits.max_samples", "must be at least 2");
+        }
+        if self.limits.max_times < 1 {
+            return bad("limits.max_times", "must be at least 1");
+        }
+        if let Err(e) = tracing_subscriber::EnvFilter::builder().parse(&self.log.level) {
+            return bad("log.level", &format!("not a valid log filter ({e})"));
+        }
+        for origin in &self.cors.allowed_origins {
+            let ok = origin == "*"
+                || ((origin.starts_with("http://") || origin.starts_with("https://"))
+                    && !origin.ends_with('/')
+                    && axum::http::HeaderValue::from_str(origin).is_ok());
+            if !ok {
+                return bad(
+                    "cors.allowed_origins",
+                    &format!("{origin:?} is not \"*\" or an origin like \"https://app.example\""),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// The request-size limits handed to the parser.
+    pub fn request_limits(&self) -> Limits {
+        Limits {
+            max_samples: self.limits.max_samples,
+            max_times: self.limits.max_times,
+        }
+    }
+
+    /// `server.request_timeout_ms` as a duration.
+    pub fn request_timeout(&self) -> Duration {
+        Duration::from_millis(self.server.request_timeout_ms)
+    }
+
+    /// `cache.ttl_seconds` as a duration, `None` for no expiry.
+    pub fn cache_ttl(&self) -> Option<Duration> {
+        (self.cache.ttl_seconds > 0).then(|| Duration::from_secs(self.cache.ttl_seconds))
+    }
+
+    /// `solver.max_concurrent`, with 0 resolved to the number of CPU cores.
+    pub fn solver_concurrency(&self) -> usize {
+        match self.solver.max_concurrent {
+            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            n => n,
+        }
+    }
+}
+
+/// Checks the string values whose syntax serde would report without naming the key.
+fn precheck(merged: &Table) -> Result<(), ConfigError> {
+    let get = |section: &str, key: &str| {
+        merged
+            .get(section)
+            .and_then(|s| s.get(key))
+            .and_then(Value::as_str)
+            .unwrap_or_default()
+            .to_owned()
+    };
+    let bind = get("server", "bind");
+    if bind.parse::<SocketAddr>().is_err() {
+        return Err(ConfigError(format!(
+            "server.bind: {bind:?} is not a socket address like 127.0.0.1:8080 or [::1]:8080"
+        )));
+    }
+    let format = get("log", "format");
+    if !matches!(format.as_str(), "text" | "json") {
+        return Err(ConfigError(format!(
+            "log.format: must be \"text\" or \"json\", got {format:?}"
+        )));
+    }
+    Ok(())
+}
+
+fn type_name(v: &Value) -> &'static str {
+    match v {
+        Value::String(_) => "a string",
+        Value::Integer(_) => "an integer",
+        Value::Float(_) => "a float",
+        Value::Boolean(_) => "a boolean",
+        Value::Datetime(_) => "a datetime",
+        Value::Array(_) => "an array",
+        Value::Table(_) => "a table",
+    }
+}
+
+fn known_keys(table: &Table) -> String {
+    table.keys().cloned().collect::<Vec<_>>().join(", ")
+}
+
+/// Checks `value` for `section.key` against the default's type.
+fn check_value(default: &Value, value: &Value, key: &str, origin: &str) -> Result<(), ConfigError> {
+    let wrong = || {
+        ConfigError(format!(
+            "{key} (in {origin}) must be {}, got {}",
+            type_name(default),
+            type_name(value)
+        ))
+    };
+    match (default, value) {
+        (Value::Integer(_), Value::Integer(n)) => {
+            if *n < 0 {
+                Err(ConfigError(format!(
+                    "{key} (in {origin}) must not be negative, got {n}"
+                )))
+            } else {
+                Ok(())
+            }
+        }
+        (Value::Array(_), Value::Array(items)) => {
+            if items.iter().all(Value::is_str) {
+                Ok(())
+            } else {
+                Err(ConfigError(format!(
+                    "{key} (in {origin}) must be an array of strings"
+                )))
+            }
+        }
+        (d, v) if std::mem::discriminant(d) == std::mem::discriminant(v) => Ok(()),
+        _ => Err(wrong()),
+    }
+}
+
+fn merge_file(
+    defaults: &Table,
+    merged: &mut Table,
+    layer: Table,
+    origin: &str,
+) -> Result<(), ConfigError> {
+    for (section, value) in layer {
+        let Some(Value::Table(default_section)) = defaults.get(&section) else {
+            return Err(ConfigError(format!(
+                "unknown section [{section}] in {origin}; known sections: {}",
+                known_keys(defaults)
+            )));
+        };
+        let Value::Table(entries) = value else {
+            return Err(ConfigError(format!(
+                "{section} in {origin} must be a table ([{section}]), got {}",
+                type_name(&value)
+            )));
+        };
+        for (key, value) in entries {
+            let Some(default) = default_section.get(&key) else {
+                return Err(ConfigError(format!(
+                    "unknown key {section}.{key} in {origin}; known keys of [{section}]: {}",
+                    known_keys(default_section)
+                )));
+            };
+            check_value(default, &value, &format!("{section}.{key}"), origin)?;
+            if let Some(Value::Table(target)) = merged.get_mut(&section) {
+                target.insert(key, value);
+            }
+        }
+    }
+    Ok(())
+}
+
+fn merge_env(
+    defaults: &Table,
+    merged: &mut Table,
+    name: &str,
+    raw: &str,
+) -> Result<(), ConfigError> {
+    let rest = &name[ENV_PREFIX.len()..];
+    let unknown = || {
+        ConfigError(format!(
+            "unknown environment variable {name}; expected {ENV_PREFIX}<SECTION>__<KEY>, \
+             e.g. {ENV_PREFIX}SERVER__BIND (sections: {})",
+            known_keys(defaults).to_uppercase()
+        ))
+    };
+    let (section, key) = rest.split_once("__").ok_or_else(unknown)?;
+    let (section, key) = (section.to_lowercase(), key.to_lowercase());
+    let Some(Value::Table(default_section)) = defaults.get(&section) else {
+        return Err(unknown());
+    };
+    let Some(default) = default_section.get(&key) else {
+        return Err(ConfigError(format!(
+            "unknown environment variable {name}: [{section}] has no key {key:?} (known keys: {})",
+            known_keys(default_section)
+        )));
+    };
+    let dotted = format!("{section}.{key}");
+    let value = match default {
+        Value::String(_) => Value::String(raw.to_owned()),
+        Value::Integer(_) => match raw.trim().parse::<i64>() {
+            Ok(n) if n >= 0 => Value::Integer(n),
+            _ => {
+                return Err(ConfigError(format!(
+                    "{dotted} (from {name}) must be a non-negative integer, got {raw:?}"
+                )))
+            }
+        },
+        Value::Boolean(_) => match raw.trim() {
+            "true" => Value::Boolean(true),
+            "false" => Value::Boolean(false),
+            _ => {
+                return Err(ConfigError(format!(
+                    "{dotted} (from {name}) must be true or false, got {raw:?}"
+                )))
+            }
+        },
+        Value::Array(_) => Value::Array(
+            raw.split(',')
+                .map(str::trim)
+                .filter(|s| !s.is_empty())
+                .map(|s| Value::String(s.to_owned()))
+                .collect(),
+        ),
+        other => {
+            return Err(ConfigError(format!(
+                "{dotted} (from {name}) cannot be set from the environment ({})",
+                type_name(other)
+            )))
+        }
+    };
+    if let Some(Value::Table(target)) = merged.get_mut(&section) {
+        target.insert(key, value);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn env(pairs: &[(&str, &str)]) -> Vec<(String, String)> {
+        pairs
+            .iter()
+            .map(|(k, v)| ((*k).to_owned(), (*v).to_owned()))
+            .collect()
+    }
+
+    #[test]
+    fn defaults_match_the_parser_limits_and_the_issue() {
+        let s = Settings::default();
+        assert_eq!(s.request_limits(), Limits::default());
+        assert_eq!(s.server.bind, "127.0.0.1:8080".parse().unwrap());
+        assert_eq!(s.log.format, LogFormat::Text);
+        assert!(s.cors.allowed_origins.is_empty());
+        assert_eq!(s.cache_ttl(), None);
+    }
+
+    #[test]
+    fn every_default_key_has_a_comment_line_above_it() {
+        let lines: Vec<&str> = DEFAULT_TOML.lines().collect();
+        for (i, line) in lines.iter().enumerate() {
+            let line = line.trim();
+            if line.is_empty() || line.starts_with('#') || line.starts_with('[') {
+                continue;
+            }
+            assert!(
+                i > 0 && lines[i - 1].trim_start().starts_with('#'),
+                "no comment above {line:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn environment_overrides_with_types() {
+        let s = Settings::load(
+            None,
+            env(&[
+                ("HEAD_IMPACT_SERVER__BIND", "0.0.0.0:9000"),
+                ("HEAD_IMPACT_CACHE__TTL_SECONDS", "60"),
+                ("HEAD_IMPACT_LOG__FORMAT", "json"),
+                (
+                    "HEAD_IMPACT_CORS__ALLOWED_ORIGINS",
+                    "https://a.example, https://b.example",
+                ),
+                ("UNRELATED", "x"),
+            ]),
+        )
+        .unwrap();
+        assert_eq!(s.server.bind, "0.0.0.0:9000".parse().unwrap());
+        assert_eq!(s.cache_ttl(), Some(Duration::from_secs(60)));
+        assert_eq!(s.log.format, LogFormat::Json);
+        assert_eq!(
+            s.cors.allowed_origins,
+            ["https://a.example", "https://b.example"]
+        );
+    }
+
+    #[test]
+    fn bad_values_are_one_line_errors_naming_the_key() {
+        let cases = [
+            ("HEAD_IMPACT_SERVER__BND", "x", "HEAD_IMPACT_SERVER__BND"),
+            ("HEAD_IMPACT_NOPE", "x", "HEAD_IMPACT_NOPE"),
+            ("HEAD_IMPACT_CACHE__MAX_BYTES", "lots", "cache.max_bytes"),
+            ("HEAD_IMPACT_CACHE__MAX_BYTES", "-1", "cache.max_bytes"),
+            ("HEAD_IMPACT_SERVER__BIND", "localhost", "localhost"),
+            ("HEAD_IMPACT_LOG__FORMAT", "xml", "xml"),
+            (
+                "HEAD_IMPACT_SERVER__REQUEST_TIMEOUT_MS",
+                "0",
+                "server.request_timeout_ms",
+            ),
+            (
+                "HEAD_IMPACT_CORS__ALLOWED_ORIGINS",
+                "app.example",
+                "cors.allowed_origins",
+            ),
+        ];
+        for (k, v, needle) in cases {
+            let e = Settings::load(None, env(&[(k, v)]))
+                .unwrap_err()
+                .to_string();
+            assert!(!e.contains('\n'), "{e}");
+            assert!(e.contains(needle), "{k}={v}: {e}");
+        }
+    }
+
+    #[test]
+    fn file_layer_checks_sections_keys_and_types() {
+        let dir = std::env::temp_dir().join(format!("head-impact-config-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let write = |name: &str, text: &str| {
+            let p = dir.join(name);
+            std::fs::write(&p, text).unwrap();
+            p
+        };
+        let good = write(
+            "good.toml",
+            "[cache]\nmax_bytes = 1024\n[limits]\nmax_samples = 10\n",
+        );
+        let s = Settings::load(Some(&good), env(&[("HEAD_IMPACT_CACHE__MAX_BYTES", "7")])).unwrap();
+        assert_eq!(s.cache.max_bytes, 7, "the environment beats the file");
+        assert_eq!(s.limits.max_samples, 10);
+        for (name, text, needle) in [
+            ("a.toml", "[server]\nbnd = \"x\"\n", "server.bnd"),
+            ("b.toml", "[srv]\n", "[srv]"),
+            (
+                "c.toml",
+                "[server]\nmax_in_flight = \"many\"\n",
+                "server.max_in_flight",
+            ),
+            ("d.toml", "[server\n", "line 1"),
+        ] {
+            let e = Settings::load(Some(&write(name, text)), env(&[]))
+                .unwrap_err()
+                .to_string();
+            assert!(!e.contains('\n') && e.contains(needle), "{name}: {e}");
+        }
+        let e = Settings::load(Some(&dir.join("missing.toml")), env(&[])).unwrap_err();
+        assert!(e.to_string().contains("cannot read config file"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
