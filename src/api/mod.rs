@@ -101,11 +101,9 @@ pub fn solve_body(body: &[u8], limits: &Limits) -> Result<Vec<u8>, Problem> {
 
 /// The router with every route and middleware.
 pub fn app(state: AppState) -> Router {
-    let request_id = HeaderName::from_static("x-request-id");
-    let cors = cors_layer(&state.inner.cors_origins);
     let docs = utoipa_swagger_ui::SwaggerUi::new("/docs")
         .config(utoipa_swagger_ui::Config::from("/openapi.json"));
-    let mut router = Router::new()
+    let router = Router::new()
         .route(
             "/impact",
             post(routes::impact)
@@ -116,7 +114,16 @@ pub fn app(state: AppState) -> Router {
         .route("/openapi.json", get(routes::openapi))
         .merge(docs)
         .fallback(routes::not_found)
-        .with_state(state.clone())
+        .with_state(state.clone());
+    with_middleware(router, state)
+}
+
+/// Wraps the routes in the service's middleware, innermost first: problem details for every
+/// error, gzip, CORS, panic catching, metrics, tracing, request ids.
+fn with_middleware(router: Router, state: AppState) -> Router {
+    let request_id = HeaderName::from_static("x-request-id");
+    let cors = cors_layer(&state.inner.cors_origins);
+    let mut router = router
         // Innermost first: every error answer becomes a problem before it is compressed.
         .layer(middleware::from_fn(problem_for_every_error))
         .layer(CompressionLayer::new());
@@ -357,4 +364,74 @@ pub fn init_tracing(log: &LogSettings) -> anyhow::Result<()> {
         LogFormat::Json => builder.json().flatten_event(true).try_init(),
     }
     .map_err(|e| anyhow::anyhow!("cannot install the logger: {e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use axum::body::Body;
+    use http_body_util::BodyExt;
+    use tower::ServiceExt;
+
+    async fn problem_of(response: Response) -> serde_json::Value {
+        assert_eq!(response.headers()[header::CONTENT_TYPE], PROBLEM_JSON);
+        let bytes = response.into_body().collect().await.unwrap().to_bytes();
+        serde_json::from_slice(&bytes).unwrap()
+    }
+
+    #[tokio::test]
+    async fn a_panicking_handler_is_a_generic_500_problem() {
+        let state = AppState::new(&Settings::default());
+        let router = Router::new().route(
+            "/boom",
+            get(|| async {
+                panic!("secret detail");
+                #[allow(unreachable_code)]
+                ()
+            }),
+        );
+        let response = with_middleware(router, state)
+            .oneshot(Request::get("/boom").body(Body::empty()).unwrap())
+            .await
+            .unwrap();
+        assert_eq!(response.status(), StatusCode::INTERNAL_SERVER_ERROR);
+        let problem = problem_of(response).await;
+        assert_eq!(problem["type"], "urn:head-impact:problem:internal");
+        assert!(!problem.to_string().contains("secret detail"));
+    }
+
+    #[tokio::test]
+    async fn a_panicking_solve_is_an_internal_error_and_counted() {
+        let state = AppState::new(&Settings::default());
+        let result = routes::solve_blocking(&state, || panic!("solver bug")).await;
+        let error = result.unwrap_err();
+        assert!(error.0.contains("solver bug"), "{error}");
+        let text = state.metrics().render(metrics::CacheGauges::default());
+        assert!(text.contains("head_impact_solver_failures_total 1"));
+        // The permit came back: another solve can run at once.
+        assert_eq!(
+            state.inner.solver_permits.available_permits(),
+            Settings::default().solver_concurrency()
+        );
+    }
+
+    #[tokio::test]
+    async fn a_solver_refusal_is_a_cached_answer_not_an_error() {
+        let state = AppState::new(&Settings::default());
+        let answer = routes::solve_blocking(&state, || Err(crate::SolveError::MultipleZero))
+            .await
+            .unwrap();
+        let cache::Answer::Refused(detail) = answer else {
+            panic!("a refusal is an answer");
+        };
+        assert_eq!(detail.as_ref(), crate::SolveError::MultipleZero.to_string());
+        let response = Problem::solver_refused(detail.as_ref()).into_response();
+        assert_eq!(response.status(), StatusCode::UNPROCESSABLE_ENTITY);
+        let problem = problem_of(response).await;
+        assert_eq!(problem["type"], "urn:head-impact:problem:solver-refused");
+        assert_eq!(
+            problem["title"],
+            "The solver cannot give a trustworthy answer for these parameters"
+        );
+    }
 }

@@ -4,6 +4,7 @@ use super::cache::{Answer, InternalError};
 use super::problem::Problem;
 use super::schema::Health;
 use super::AppState;
+use crate::model::response::ImpactResponse;
 use crate::model::ImpactRequest;
 use axum::body::Body;
 use axum::extract::{Request, State};
@@ -166,10 +167,19 @@ async fn read_body(headers: &HeaderMap, body: Body, limit: usize) -> Result<Byte
     }
 }
 
-/// Solves on the blocking pool under the solver concurrency limit. The permit moves into the
-/// blocking task, so it is held for as long as the solve really runs, even if the request that
-/// started it has gone away.
+/// Solves `request` with [`crate::impact`] via [`solve_blocking`].
 async fn solve(state: AppState, request: Arc<ImpactRequest>) -> Result<Answer, InternalError> {
+    solve_blocking(&state, move || crate::impact(&request)).await
+}
+
+/// Runs `solver` on the blocking pool under the solver concurrency limit and serializes its
+/// answer. The permit moves into the blocking task, so it is held for as long as the solve
+/// really runs, even if the request that started it has gone away. A panic becomes an
+/// [`InternalError`] carrying the panic message (answered as a generic 500).
+pub(crate) async fn solve_blocking<F>(state: &AppState, solver: F) -> Result<Answer, InternalError>
+where
+    F: FnOnce() -> Result<ImpactResponse, crate::SolveError> + Send + 'static,
+{
     let permit = state
         .inner
         .solver_permits
@@ -182,7 +192,7 @@ async fn solve(state: AppState, request: Arc<ImpactRequest>) -> Result<Answer, I
         let _permit = permit;
         metrics.solver_started();
         let start = Instant::now();
-        let result = crate::impact(&request);
+        let result = solver();
         metrics.solver_finished(start.elapsed(), result.is_ok());
         match result {
             Ok(response) => serde_json::to_vec(&response)

@@ -1,0 +1,154 @@
+//! The binary: `solve` prints the bytes POST /impact answers; bad configuration exits cleanly;
+//! SIGTERM stops the server gracefully.
+
+use crate::helpers::{case_body, spawn_app};
+use std::io::Write;
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_head-impact");
+
+fn run(args: &[&str], stdin: &[u8], env: &[(&str, &str)]) -> Output {
+    let mut command = Command::new(BIN);
+    command
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    for (k, v) in env {
+        command.env(k, v);
+    }
+    let mut child = command.spawn().unwrap();
+    child.stdin.take().unwrap().write_all(stdin).unwrap();
+    child.wait_with_output().unwrap()
+}
+
+#[tokio::test]
+async fn solve_prints_the_bytes_the_api_answers() {
+    let app = spawn_app().await;
+    for i in 0..3 {
+        let http = app.post_impact(case_body(i)).await.bytes().await.unwrap();
+        let cli = run(&["solve", "-"], case_body(i).as_bytes(), &[]);
+        assert_eq!(cli.status.code(), Some(0));
+        assert_eq!(cli.stdout, http.to_vec(), "case {i}");
+    }
+    let dir = std::env::temp_dir().join(format!("head-impact-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("case0.json");
+    std::fs::write(&file, case_body(0)).unwrap();
+    let from_file = run(&["solve", file.to_str().unwrap()], b"", &[]);
+    assert_eq!(from_file.status.code(), Some(0));
+    let http = app.post_impact(case_body(0)).await.bytes().await.unwrap();
+    assert_eq!(from_file.stdout, http.to_vec());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[tokio::test]
+async fn solve_prints_the_same_problem_as_the_api_and_exits_2() {
+    let app = spawn_app().await;
+    for body in ["{", "{\"head\": 1, \"extra\": 2}"] {
+        let http = app.post_impact(body).await.bytes().await.unwrap();
+        let cli = run(&["solve", "-"], body.as_bytes(), &[]);
+        assert_eq!(cli.status.code(), Some(2), "{body}");
+        assert!(cli.stdout.is_empty());
+        assert_eq!(cli.stderr, http.to_vec(), "{body}");
+    }
+}
+
+#[test]
+fn openapi_prints_the_committed_document() {
+    let out = run(&["openapi"], b"", &[]);
+    assert_eq!(out.status.code(), Some(0));
+    let committed =
+        std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi/openapi.json")).unwrap();
+    assert_eq!(out.stdout, committed);
+}
+
+#[test]
+fn bad_configuration_is_one_line_and_a_failure_exit() {
+    let missing = std::env::temp_dir().join("head-impact-no-such-config.toml");
+    let cases: [(&[&str], &[(&str, &str)], &str); 4] = [
+        (
+            &["serve"],
+            &[("HEAD_IMPACT_SERVER__BND", "x")],
+            "HEAD_IMPACT_SERVER__BND",
+        ),
+        (
+            &[],
+            &[("HEAD_IMPACT_CACHE__MAX_BYTES", "lots")],
+            "cache.max_bytes",
+        ),
+        (
+            &["serve"],
+            &[("HEAD_IMPACT_SERVER__BIND", "nowhere")],
+            "server.bind",
+        ),
+        (
+            &["serve", "--config", missing.to_str().unwrap()],
+            &[],
+            "cannot read config file",
+        ),
+    ];
+    for (args, env, needle) in cases {
+        let out = run(args, b"", env);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?} {env:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+        assert!(stderr.contains(needle), "{stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+#[test]
+fn the_binary_serves_until_sigterm() {
+    let port = free_port();
+    let bind = format!("127.0.0.1:{port}");
+    let mut server = Command::new(BIN)
+        .env("HEAD_IMPACT_SERVER__BIND", &bind)
+        .env("HEAD_IMPACT_LOG__FORMAT", "json")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    let healthy = loop {
+        let probe = run(&["health-check", "--addr", &bind], b"", &[]);
+        if probe.status.success() {
+            break true;
+        }
+        if started.elapsed() > Duration::from_secs(10) {
+            break false;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(healthy, "health-check never succeeded");
+    let killed = Command::new("kill")
+        .args(["-TERM", &server.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let status = loop {
+        if let Some(status) = server.try_wait().unwrap() {
+            break status;
+        }
+        assert!(Instant::now() < deadline, "no exit within 10 s of SIGTERM");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(status.success(), "{status}");
+    let mut logs = String::new();
+    std::io::Read::read_to_string(&mut server.stderr.take().unwrap(), &mut logs).unwrap();
+    let first: serde_json::Value = serde_json::from_str(logs.lines().next().unwrap()).unwrap();
+    assert_eq!(first["message"], "listening", "JSON log lines: {logs}");
+    assert!(logs.contains("SIGTERM received"), "{logs}");
+    let probe = run(&["health-check", "--addr", &bind], b"", &[]);
+    assert_eq!(probe.status.code(), Some(1));
+}

@@ -1,0 +1,12 @@
+//! Integration tests of the service: the real server on 127.0.0.1:0, real HTTP via reqwest.
+
+mod helpers;
+
+mod cache;
+mod cli;
+mod errors;
+mod impact;
+mod metrics;
+mod openapi;
+mod operations;
+mod shutdown;

@@ -1,0 +1,159 @@
+//! The OpenAPI document: committed copy, served copy, and agreement with the parser.
+
+use crate::helpers::{cases, spawn_app};
+use head_impact::api::openapi::document_json;
+use head_impact::model::{ImpactRequest, Limits, RequestError};
+use serde_json::{json, Value};
+
+const COMMITTED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/openapi/openapi.json");
+
+/// Fails when `openapi/openapi.json` is not the generated document. Regenerate with
+/// `cargo run -- openapi > openapi/openapi.json` or `UPDATE_OPENAPI=1 cargo test --test api openapi`.
+#[test]
+fn committed_document_is_up_to_date() {
+    let generated = document_json();
+    if std::env::var_os("UPDATE_OPENAPI").is_some() {
+        std::fs::write(COMMITTED, &generated).unwrap();
+    }
+    let committed = std::fs::read_to_string(COMMITTED).unwrap_or_default();
+    assert!(
+        committed == generated,
+        "openapi/openapi.json differs from the generated document; regenerate it with \
+         `cargo run -- openapi > openapi/openapi.json`"
+    );
+}
+
+fn document() -> Value {
+    serde_json::from_str(&document_json()).unwrap()
+}
+
+#[tokio::test]
+async fn served_document_is_the_committed_one() {
+    let app = spawn_app().await;
+    let response = app.get("/openapi.json").await;
+    assert_eq!(response.status(), 200);
+    assert_eq!(response.headers()["content-type"], "application/json");
+    assert_eq!(response.text().await.unwrap(), document_json());
+    assert_eq!(document()["openapi"].as_str().unwrap(), "3.1.0");
+}
+
+#[tokio::test]
+async fn the_request_example_is_the_first_reference_case_and_works() {
+    let doc = document();
+    let example = &doc["components"]["schemas"]["ImpactRequest"]["example"];
+    assert_eq!(example, &cases()[0]["request"]);
+    let app = spawn_app().await;
+    assert_eq!(app.post_impact(example.to_string()).await.status(), 200);
+}
+
+/// The properties of the documented objects are exactly the fields the parser knows, each
+/// with a unit, a range and an example.
+#[test]
+fn request_schemas_agree_with_the_parser() {
+    let doc = document();
+    let schemas = &doc["components"]["schemas"];
+    let base = cases()[0]["request"].clone();
+    let objects: [(&str, &str, Box<dyn Fn(&mut Value) -> &mut Value>); 4] = [
+        ("ImpactRequest", "", Box::new(|r| r)),
+        ("Shell", "head.", Box::new(|r| &mut r["head"])),
+        ("Contact", "contact.", Box::new(|r| &mut r["contact"])),
+        (
+            "Output",
+            "output.",
+            Box::new(|r| {
+                r["output"] = json!({});
+                &mut r["output"]
+            }),
+        ),
+    ];
+    for (schema, prefix, at) in objects {
+        let mut documented: Vec<String> = schemas[schema]["properties"]
+            .as_object()
+            .unwrap()
+            .keys()
+            .cloned()
+            .collect();
+        documented.sort();
+        assert_eq!(schemas[schema]["additionalProperties"], false, "{schema}");
+        // The parser names the fields it knows when it meets an unknown one.
+        let mut request = base.clone();
+        at(&mut request)["zz_unknown"] = json!(1);
+        let Err(RequestError::Invalid(errors)) =
+            ImpactRequest::from_json_slice(request.to_string().as_bytes(), &Limits::default())
+        else {
+            panic!("{schema}: an unknown field must be rejected");
+        };
+        let error = errors
+            .iter()
+            .find(|e| e.field == format!("{prefix}zz_unknown"))
+            .unwrap_or_else(|| panic!("{schema}: {errors:?}"));
+        let known = error.message.rsplit_once(": ").unwrap().1;
+        let mut parsed: Vec<String> = known.split(", ").map(str::to_owned).collect();
+        parsed.sort();
+        assert_eq!(documented, parsed, "{schema}");
+
+        if schema == "ImpactRequest" {
+            continue;
+        }
+        for (name, property) in schemas[schema]["properties"].as_object().unwrap() {
+            let description = property["description"].as_str().unwrap_or_default();
+            assert!(
+                description.contains("Range"),
+                "{schema}.{name}: {description}"
+            );
+            assert!(
+                description.contains('('),
+                "{schema}.{name} needs a unit: {description}"
+            );
+            assert!(
+                !property["example"].is_null(),
+                "{schema}.{name} needs an example"
+            );
+        }
+    }
+    // Every documented reference request deserializes into the documented types.
+    for case in cases() {
+        let _: head_impact::api::schema::ImpactRequest =
+            serde_json::from_value(case["request"].clone()).unwrap();
+    }
+}
+
+#[test]
+fn every_error_answer_of_impact_is_documented_as_a_problem() {
+    let doc = document();
+    let responses = &doc["paths"]["/impact"]["post"]["responses"];
+    for status in ["400", "405", "408", "413", "415", "422", "500", "503"] {
+        let content = &responses[status]["content"]["application/problem+json"];
+        assert_eq!(
+            content["schema"]["$ref"], "#/components/schemas/Problem",
+            "{status}"
+        );
+    }
+    assert!(responses["200"]["headers"]["Cache-Status"].is_object());
+    let problem = &doc["components"]["schemas"]["Problem"];
+    for member in ["type", "title", "status", "detail", "errors"] {
+        assert!(problem["properties"][member].is_object(), "{member}");
+    }
+}
+
+#[tokio::test]
+async fn docs_serve_the_interactive_page_offline() {
+    let app = spawn_app().await;
+    let page = app.get("/docs").await; // redirects to /docs/
+    assert_eq!(page.status(), 200);
+    assert!(page.headers()["content-type"]
+        .to_str()
+        .unwrap()
+        .starts_with("text/html"));
+    assert!(page.text().await.unwrap().contains("swagger-ui"));
+    let init = app
+        .get("/docs/swagger-initializer.js")
+        .await
+        .text()
+        .await
+        .unwrap();
+    assert!(init.contains("\"/openapi.json\""), "{init}");
+    let bundle = app.get("/docs/swagger-ui-bundle.js").await;
+    assert_eq!(bundle.status(), 200);
+    assert!(bundle.bytes().await.unwrap().len() > 100_000);
+}
