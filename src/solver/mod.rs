@@ -156,19 +156,19 @@ impl Solution {
         {
             return Err(SolveError::NonFinite("scaled model parameters"));
         }
-        let (terms, cut) = if contact.gamma() == 1.0 {
+        // gamma = 1, or a spring (E0 = E_inf, where (1 + (p tau_eps)^g) cancels): no cut.
+        let (terms, cut) = if contact.gamma() == 1.0 || transform.a == transform.c {
             (Self::polynomial_terms(&transform)?, CutRule::default())
         } else {
             Self::fractional_terms(&transform)?
         };
         let mut poles: Vec<Complex64> = Vec::new();
         for term in &terms {
-            if !(term.q.re < 0.0) || !term.residue.is_finite() {
-                return Err(if term.q.re >= 0.0 {
-                    SolveError::Unstable
-                } else {
-                    SolveError::NonFinite("residue")
-                });
+            if term.q.re >= 0.0 || term.q.re.is_nan() {
+                return Err(SolveError::Unstable);
+            }
+            if !term.residue.is_finite() {
+                return Err(SolveError::NonFinite("residue"));
             }
             poles.push(term.q * omega);
             if term.weight == 2.0 {
@@ -187,7 +187,7 @@ impl Solution {
         // Self-check: F(0) = 0 ties the residues and the cut integral together.
         let at_zero = solution.jet(0.0).value;
         let size = solution.size();
-        if !(at_zero.abs() <= 1e-9 * size) {
+        if at_zero.is_nan() || at_zero.abs() > 1e-9 * size {
             return Err(SolveError::Accuracy("initial force F(0) = 0 self-check"));
         }
         Ok(solution)
@@ -235,25 +235,42 @@ impl Solution {
 
     fn fractional_terms(t: &Transform) -> Result<(Vec<PoleTerm>, CutRule), SolveError> {
         let zeros = roots::fractional_zeros(t)?;
-        let mut terms = Vec::new();
-        let mut features = zeros.lip_features.clone();
-        for &u in &zeros.upper {
+        let residue_at = |u: Complex64| {
             let q = u.exp();
-            let value = t.at_log(u);
-            let residue = t.numerator(q) * q / value.d_du;
-            terms.push(PoleTerm {
-                q,
-                residue,
+            t.numerator(q) * q / t.at_log(u).d_du
+        };
+        let terms: Vec<PoleTerm> = zeros
+            .upper
+            .iter()
+            .map(|&u| PoleTerm {
+                q: u.exp(),
+                residue: residue_at(u),
                 weight: 2.0,
-            });
-            let distance = PI - u.im;
-            if distance < 1.0 {
+            })
+            .collect();
+        let mut features = zeros.lip_features;
+        let mut windows = Vec::new();
+        for &u in &zeros.on_cut {
+            windows.push(quadrature::Window::new(u, residue_at(u), true));
+        }
+        for &u in &zeros.near_lip {
+            let distance = (PI - u.im).abs();
+            if distance < quadrature::WINDOW_DISTANCE {
+                windows.push(quadrature::Window::new(u, residue_at(u), false));
+            } else {
                 features.push((u.re, distance));
             }
         }
+        // rho = (1 + a x)/(1 + c x) has its zero and pole at q^g = -1/a, -1/c, just beyond the
+        // lip (at arg q = pi/g) when gamma is near 1: the integrand varies on that scale there.
+        let beyond = PI * (1.0 - t.gamma) / t.gamma;
+        if beyond < 1.0 {
+            features.push((-t.a.ln() / t.gamma, beyond));
+            features.push((-t.c.ln() / t.gamma, beyond));
+        }
         let scale: f64 = terms.iter().map(|term| 2.0 * term.residue.norm()).sum();
         let splits = [t.b1.ln(), t.b2.ln()];
-        let cut = quadrature::cut_rule(t, scale, &features, &splits)?;
+        let cut = quadrature::cut_rule(t, scale, &features, &splits, &windows)?;
         Ok((terms, cut))
     }
 
@@ -316,7 +333,6 @@ impl Solution {
         let count = (HORIZON / step).ceil() as usize + 1;
         let mut best = (0usize, 0.0f64);
         let mut crossing = None;
-        let mut previous = 0.0;
         for (k, value) in self.scaled_grid(step, count).enumerate() {
             if k > 0 && value <= 0.0 {
                 crossing = Some(k);
@@ -325,13 +341,9 @@ impl Solution {
             if value > best.1 {
                 best = (k, value);
             }
-            previous = value;
         }
-        let _ = previous;
-        let contact_end = match crossing {
-            Some(k) => Some(self.refine_zero((k - 1) as f64 * step, k as f64 * step)),
-            None => None,
-        };
+        let contact_end =
+            crossing.map(|k| self.refine_zero((k - 1) as f64 * step, k as f64 * step));
         let end = contact_end.unwrap_or((count - 1) as f64 * step);
         let lo = (best.0.saturating_sub(1) as f64 * step).min(end);
         let hi = ((best.0 + 1) as f64 * step).min(end);

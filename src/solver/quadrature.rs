@@ -17,6 +17,7 @@
 use super::transform::Transform;
 use super::SolveError;
 
+#[allow(clippy::excessive_precision)] // the published 33-digit values
 /// Kronrod nodes (the odd ones, from the end, are the 7-point Gauss nodes) on [-1, 1].
 const KRONROD_NODES: [f64; 8] = [
     0.991_455_371_120_812_639_206_854_697_526_329,
@@ -28,6 +29,7 @@ const KRONROD_NODES: [f64; 8] = [
     0.207_784_955_007_898_467_600_689_403_773_245,
     0.0,
 ];
+#[allow(clippy::excessive_precision)]
 const KRONROD_WEIGHTS: [f64; 8] = [
     0.022_935_322_010_529_224_963_732_008_058_970,
     0.063_092_092_629_978_553_290_700_663_189_204,
@@ -39,6 +41,7 @@ const KRONROD_WEIGHTS: [f64; 8] = [
     0.209_482_141_084_727_828_012_999_174_891_714,
 ];
 /// 7-point Gauss weights for KRONROD_NODES[1], [3], [5], [7].
+#[allow(clippy::excessive_precision)]
 const GAUSS_WEIGHTS: [f64; 4] = [
     0.129_484_966_168_869_693_270_611_432_679_082,
     0.279_705_391_489_276_667_901_467_771_423_780,
@@ -52,6 +55,8 @@ struct Panel {
     lo: f64,
     hi: f64,
     nodes: [(f64, f64); 15],
+    /// Only the tests read the panel sum; the rule keeps the nodes.
+    #[cfg_attr(not(test), allow(dead_code))]
     integral: f64,
     absolute: f64,
     error: f64,
@@ -109,8 +114,53 @@ fn panel(h: &impl Fn(f64) -> f64, lo: f64, hi: f64) -> Panel {
 pub(crate) struct CutRule {
     pub s: Vec<f64>,
     pub c: Vec<f64>,
-    /// Estimated absolute error of int h dx.
-    pub error: f64,
+}
+
+/// Zeros closer than this to the lip (in u = ln q) are handled by a [`Window`].
+pub(crate) const WINDOW_DISTANCE: f64 = 1e-9;
+/// Half-width in ln s of the window around such a zero.
+const WINDOW_HALF_WIDTH: f64 = 1e-7;
+
+/// A zero of D at distance d < `WINDOW_DISTANCE` from the lip: its spike is narrower than
+/// double precision can resolve (D is computed there with a relative error of order
+/// 1e-16 / d), so the integrand is left out of |ln s - ln s*| < w and the spike's exact mass
+/// over that window is added as one node:
+///
+/// ```text
+/// F ~ R / (q - q_k) near q_k = -s* + i eta  (eta > 0 on the principal sheet, < 0 beyond)
+/// -(1/pi) int_window Im[R / (-s - q_k)] ds = -(2/pi) atan(W / |eta|) sign(eta) Re R
+/// ```
+///
+/// (the odd part, from Im R, cancels over the symmetric window; the regular remainder over the
+/// window is of relative size w = 1e-7).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Window {
+    centre: f64,
+    node_s: f64,
+    node_c: f64,
+}
+
+impl Window {
+    /// `on_cut`: the zero is on the cut within rounding and was left out of the poles; its
+    /// spike then carries its whole weight, as it does for a zero just beyond the lip.
+    pub fn new(u: num_complex::Complex64, residue: num_complex::Complex64, on_cut: bool) -> Self {
+        let s_star = u.re.exp();
+        let eta = if on_cut {
+            -0.0
+        } else {
+            s_star * (std::f64::consts::PI - u.im).sin()
+        };
+        let half_s = s_star * WINDOW_HALF_WIDTH;
+        let mass = -(2.0 / std::f64::consts::PI)
+            * (half_s / eta.abs()).atan()
+            * if eta > 0.0 { 1.0 } else { -1.0 }
+            * residue.re;
+        Self {
+            centre: u.re,
+            node_s: s_star,
+            node_c: mass,
+        }
+    }
 }
 
 /// Largest ln s used: beyond it P(q) ~ s^3 would approach overflow.
@@ -123,10 +173,23 @@ pub(crate) fn cut_rule(
     scale: f64,
     features: &[(f64, f64)],
     splits: &[f64],
+    windows: &[Window],
 ) -> Result<CutRule, SolveError> {
-    let h = |x: f64| transform.cut_density(x.exp());
+    let h = |x: f64| {
+        if windows
+            .iter()
+            .any(|w| (x - w.centre).abs() < WINDOW_HALF_WIDTH)
+        {
+            0.0
+        } else {
+            transform.cut_density(x.exp())
+        }
+    };
+    let mut features = features.to_vec();
+    features.extend(windows.iter().map(|w| (w.centre, WINDOW_HALF_WIDTH)));
+    let features = &features[..];
     let g = transform.gamma;
-    let tolerance = 1e-15 * scale;
+    let tolerance = 1e-13 * scale;
     // Tails: h ~ s^(1+g) as s -> 0 and h ~ s^-(1+g) as s -> inf; integrate out until the
     // remaining tail, |h(x)| / (1 + g), is negligible.
     let mut centre_lo = 0.0f64;
@@ -181,26 +244,36 @@ pub(crate) fn cut_rule(
 
     let mut panels: Vec<Panel> = edges.windows(2).map(|w| panel(&h, w[0], w[1])).collect();
     let max_panels = 400;
+    // Panels this narrow resolve nothing more in double precision (the spike of a zero at
+    // distance d from the lip is d wide); their error estimate is rounding noise.
+    let splittable = |p: &Panel| p.hi - p.lo > 1e-12 * (1.0 + p.lo.abs());
     loop {
-        let total_error: f64 = panels.iter().map(|p| p.error).sum();
         let absolute: f64 = panels.iter().map(|p| p.absolute).sum();
-        let target = tolerance.max(1e-15 * absolute);
-        if total_error <= target {
-            break;
-        }
-        if panels.len() >= max_panels {
-            if total_error > 1e-9 * scale.max(absolute) {
+        let target = tolerance.max(1e-13 * absolute);
+        let (open_error, noise) = panels.iter().fold((0.0, 0.0), |(open, noise), p| {
+            if splittable(p) {
+                (open + p.error, noise)
+            } else {
+                (open, noise + p.error)
+            }
+        });
+        if open_error <= target || panels.len() >= max_panels {
+            if open_error + noise > 1e-9 * scale.max(absolute) {
                 return Err(SolveError::Accuracy("branch-cut integral"));
             }
             break;
         }
-        let (worst, _) = panels.iter().enumerate().fold((0, -1.0), |best, (i, p)| {
-            if p.error > best.1 {
-                (i, p.error)
-            } else {
-                best
-            }
-        });
+        let (worst, _) = panels
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| splittable(p))
+            .fold((0, -1.0), |best, (i, p)| {
+                if p.error > best.1 {
+                    (i, p.error)
+                } else {
+                    best
+                }
+            });
         let p = panels.swap_remove(worst);
         let mid = 0.5 * (p.lo + p.hi);
         panels.push(panel(&h, p.lo, mid));
@@ -211,6 +284,7 @@ pub(crate) fn cut_rule(
         .flat_map(|p| p.nodes.iter().copied())
         .filter(|&(_, c)| c != 0.0)
         .map(|(x, c)| (x.exp(), c))
+        .chain(windows.iter().map(|w| (w.node_s, w.node_c)))
         .collect();
     if nodes.iter().any(|(s, c)| !s.is_finite() || !c.is_finite()) {
         return Err(SolveError::NonFinite("branch-cut integrand"));
@@ -219,7 +293,6 @@ pub(crate) fn cut_rule(
     Ok(CutRule {
         s: nodes.iter().map(|n| n.0).collect(),
         c: nodes.iter().map(|n| n.1).collect(),
-        error: panels.iter().map(|p| p.error).sum(),
     })
 }
 

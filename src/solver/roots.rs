@@ -94,50 +94,122 @@ pub(crate) struct LipSamples {
 }
 
 /// Follows arg D along the straight segment from `from` to `to` in the u-plane.
+///
+/// A piece is accepted when the phase changes by at most `MAX_PHASE_STEP` across it and it is
+/// shorter than the Newton distance |D / D'| at both of its ends, an estimate of the distance
+/// to the nearest zero: two zeros close to the contour cannot then hide inside one piece with
+/// phase changes that add up to a whole turn.
 fn phase_change(
     transform: &Transform,
     from: Complex64,
     to: Complex64,
     pieces: usize,
     mut record: Option<&mut Vec<(Complex64, Complex64)>>,
+    mut on_cut: Option<&mut Vec<Complex64>>,
 ) -> Result<f64, SolveError> {
-    let value = |u: Complex64| transform.at_log(u).d;
+    let value = |u: Complex64| {
+        let v = transform.at_log(u);
+        (v.d, (v.d / v.d_du).norm())
+    };
     let mut total = 0.0;
-    let mut stack: Vec<(Complex64, Complex64, Complex64, Complex64, u32)> = Vec::new();
+    type Piece = (
+        Complex64,
+        (Complex64, f64),
+        Complex64,
+        (Complex64, f64),
+        u32,
+    );
+    let mut stack: Vec<Piece> = Vec::new();
     let point = |k: usize| from + (to - from) * (k as f64 / pieces as f64);
     let mut previous = (point(0), value(point(0)));
     if let Some(r) = record.as_deref_mut() {
-        r.push(previous);
+        r.push((previous.0, previous.1 .0));
     }
     for k in 1..=pieces {
         let next = (point(k), value(point(k)));
         stack.push((previous.0, previous.1, next.0, next.1, 0));
-        while let Some((ua, da, ub, db, depth)) = stack.pop() {
-            let step = (db / da).arg();
+        while let Some((ua, va, ub, vb, depth)) = stack.pop() {
+            let step = (vb.0 / va.0).arg();
             if !step.is_finite() {
                 return Err(SolveError::NonFinite(
                     "characteristic function on the contour",
                 ));
             }
-            if step.abs() <= MAX_PHASE_STEP {
+            let length = (ub - ua).norm();
+            if step.abs() <= MAX_PHASE_STEP && length <= va.1.min(vb.1) {
                 total += step;
                 if let Some(r) = record.as_deref_mut() {
-                    r.push((ub, db));
+                    r.push((ub, vb.0));
                 }
                 continue;
             }
-            if depth > 60 || (ub - ua).norm() < 1e-13 * (1.0 + ua.norm()) {
+            if depth > 60 || length < 1e-13 * (1.0 + ua.norm()) {
+                if let Some(found) = on_cut.as_deref_mut() {
+                    found.push((ua + ub) * 0.5);
+                }
                 return Err(SolveError::ZeroOnContour);
             }
             let um = (ua + ub) * 0.5;
-            let dm = value(um);
+            let vm = value(um);
             // Second half first on the stack so the first half is processed first.
-            stack.push((um, dm, ub, db, depth + 1));
-            stack.push((ua, da, um, dm, depth + 1));
+            stack.push((um, vm, ub, vb, depth + 1));
+            stack.push((ua, va, um, vm, depth + 1));
         }
         previous = next;
     }
     Ok(total)
+}
+
+/// The phase change along the top edge (the upper lip) from u1 + i pi to u0 + i pi, with its
+/// samples in ascending ln s. A zero on the cut itself, closer to it than rounding can resolve,
+/// is stepped around through the principal sheet by a dent of depth 1e-8, which leaves it
+/// outside the contour; its positions are returned too.
+#[allow(clippy::type_complexity)]
+fn top_edge(
+    t: &Transform,
+    u0: f64,
+    u1: f64,
+    pieces: usize,
+) -> Result<(f64, Vec<(Complex64, Complex64)>, Vec<Complex64>), SolveError> {
+    let mut dents: Vec<f64> = Vec::new();
+    'retry: for _ in 0..8 {
+        dents.sort_by(|a, b| b.total_cmp(a));
+        let radius = |x: f64| 1e-8 * (1.0 + x.abs());
+        let mut path = vec![Complex64::new(u1, PI)];
+        for &x in &dents {
+            let r = radius(x);
+            path.push(Complex64::new(x + r, PI));
+            path.push(Complex64::new(x + r, PI - r));
+            path.push(Complex64::new(x - r, PI - r));
+            path.push(Complex64::new(x - r, PI));
+        }
+        path.push(Complex64::new(u0, PI));
+        let mut total = 0.0;
+        let mut lip = Vec::new();
+        for leg in path.windows(2) {
+            let (a, b) = (leg[0], leg[1]);
+            let along_lip = a.im == PI && b.im == PI;
+            let n = if along_lip {
+                ((pieces as f64 * (a.re - b.re) / (u1 - u0)).ceil() as usize).max(1)
+            } else {
+                1
+            };
+            let mut unresolved = Vec::new();
+            let record = if along_lip { Some(&mut lip) } else { None };
+            match phase_change(t, a, b, n, record, Some(&mut unresolved)) {
+                Ok(change) => total += change,
+                Err(SolveError::ZeroOnContour) if along_lip && !unresolved.is_empty() => {
+                    dents.extend(unresolved.iter().map(|u| u.re));
+                    continue 'retry;
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        lip.reverse();
+        let located = dents.iter().map(|&x| Complex64::new(x, PI)).collect();
+        return Ok((total, lip, located));
+    }
+    Err(SolveError::ZeroOnContour)
 }
 
 /// Number of zeros of D in the open rectangle (u0, u1) x (y0, y1) of the u-plane.
@@ -158,7 +230,7 @@ fn count_in_rectangle(
     for i in 0..4 {
         let (a, b) = (corners[i], corners[(i + 1) % 4]);
         let pieces = (((b - a).norm() / 0.5).ceil() as usize).clamp(4, 400);
-        total += phase_change(transform, a, b, pieces, None)?;
+        total += phase_change(transform, a, b, pieces, None, None)?;
     }
     winding_number(total)
 }
@@ -172,10 +244,11 @@ fn winding_number(total_phase: f64) -> Result<usize, SolveError> {
     Ok(rounded as usize)
 }
 
-/// Newton's method on D(e^u); `None` if it leaves the region or does not converge.
+/// Newton's method on D(e^u) inside the strip 0 < Im u < y_max; steps that would leave it are
+/// shortened, so zeros hugging the lip are reached from inside. `None` if it does not converge.
 fn newton(transform: &Transform, start: Complex64, y_max: f64) -> Option<Complex64> {
     let mut u = start;
-    for _ in 0..80 {
+    for _ in 0..100 {
         let v = transform.at_log(u);
         let mut step = v.d / v.d_du;
         if !step.is_finite() {
@@ -184,24 +257,37 @@ fn newton(transform: &Transform, start: Complex64, y_max: f64) -> Option<Complex
         if step.norm() > 1.0 {
             step = step / step.norm();
         }
-        u -= step;
-        if u.im <= 0.0 || u.im >= y_max || u.re.abs() > 700.0 {
+        let mut next = u - step;
+        let mut halvings = 0;
+        while next.im <= 0.0 || next.im >= y_max {
+            step *= 0.5;
+            next = u - step;
+            halvings += 1;
+            if halvings > 60 {
+                return None;
+            }
+        }
+        u = next;
+        if u.re.abs() > 700.0 {
             return None;
         }
         if step.norm() < 1e-15 * (1.0 + u.norm()) {
-            let v = transform.at_log(u);
-            return (v.d.norm() <= 1e-9 * v.magnitude).then_some(u);
+            break;
         }
     }
     let v = transform.at_log(u);
-    (v.d.norm() <= 1e-12 * v.magnitude).then_some(u)
+    (v.d.norm() <= 1e-10 * v.magnitude).then_some(u)
 }
 
 /// Where the zeros of D (gamma < 1) are, and where the cut integrand needs care.
 pub(crate) struct Zeros {
     /// Zeros in the upper half of the principal sheet, as u = ln q with 0 < Im u < pi.
     pub upper: Vec<Complex64>,
-    /// Points ln s on the lip near which D nearly vanishes (on either sheet), with a width.
+    /// Zeros within distance 1 of the upper lip Im u = pi, on the principal or the second sheet.
+    pub near_lip: Vec<Complex64>,
+    /// Zeros on the cut itself, within rounding: neither counted nor poles; see `Window`.
+    pub on_cut: Vec<Complex64>,
+    /// Stretches (ln s, width) of the lip where D varies fast for no zero located nearby.
     pub lip_features: Vec<(f64, f64)>,
 }
 
@@ -219,7 +305,9 @@ pub(crate) fn fractional_zeros(transform: &Transform) -> Result<Zeros, SolveErro
     // Inner radius: |D(q) - D(0)| < D(0) / 2 inside it.
     let d0 = t.l[0];
     let slope = t.p[1] + t.l[1] + 1.0;
-    let inner = (1e-3 * d0 / slope).min(1e-3);
+    // rho has its pole and zero at |q| = c^(-1/g) and a^(-1/g), where D can vanish too.
+    let rho_radius = t.c.powf(-1.0 / g).min(t.a.powf(-1.0 / g));
+    let inner = (1e-3 * d0 / slope).min(1e-3).min(1e-3 * rho_radius);
     let (u0, u1) = (inner.ln(), outer.ln());
 
     // Boundary of [u0, u1] x [0, pi]: right edge up, top edge (lip) leftwards, left edge down.
@@ -231,20 +319,21 @@ pub(crate) fn fractional_zeros(transform: &Transform) -> Result<Zeros, SolveErro
         Complex64::new(u1, PI),
         right_pieces,
         None,
+        None,
     )?;
-    let mut lip = Vec::new();
     let top_pieces = (((u1 - u0) / 0.25).ceil() as usize).clamp(8, 2000);
+    let (top, lip, on_cut) = top_edge(t, u0, u1, top_pieces)?;
+    total += top;
     total += phase_change(
         t,
-        Complex64::new(u1, PI),
         Complex64::new(u0, PI),
-        top_pieces,
-        Some(&mut lip),
+        Complex64::new(u0, 0.0),
+        8,
+        None,
+        None,
     )?;
-    total += phase_change(t, Complex64::new(u0, PI), Complex64::new(u0, 0.0), 8, None)?;
     let count = winding_number(total)?;
 
-    lip.reverse();
     let samples = LipSamples {
         x: lip.iter().map(|(u, _)| u.re).collect(),
         d: lip.iter().map(|(_, d)| *d).collect(),
@@ -279,14 +368,23 @@ pub(crate) fn fractional_zeros(transform: &Transform) -> Result<Zeros, SolveErro
     for &(x, width) in &lip_features {
         starts.push(Complex64::new(x, PI - 0.5 * width.min(1.0)));
     }
+    // Zeros on the cut within rounding were stepped around and are not counted (see
+    // `top_edge`); Newton may still land on them from inside.
+    let dented = |u: &Complex64| {
+        on_cut
+            .iter()
+            .any(|z| (z.re - u.re).abs() < 1e-7 * (1.0 + u.re.abs()) && PI - u.im < 1e-7)
+    };
     for start in starts {
-        if upper.len() >= count {
+        if upper.iter().filter(|u| !dented(u)).count() >= count {
             break;
         }
         consider(newton(t, start, PI), &mut upper);
     }
+    upper.retain(|u| !dented(u));
     if upper.len() < count {
         upper = isolate(t, u0, u1, 0.0, PI, count, 0)?;
+        upper.retain(|u| !dented(u));
     }
     if upper.len() != count {
         return Err(SolveError::ZeroCount {
@@ -294,9 +392,44 @@ pub(crate) fn fractional_zeros(transform: &Transform) -> Result<Zeros, SolveErro
             found: upper.len(),
         });
     }
+    // Exact positions of the zeros near the lip, on either sheet, for the cut quadrature.
+    let mut near_lip: Vec<Complex64> = upper.iter().filter(|u| PI - u.im < 1.0).copied().collect();
+    let mut cut_zeros = Vec::new();
+    for start in on_cut {
+        for offset in [-1e-10, 1e-10] {
+            if let Some(u) = newton(t, start + Complex64::new(0.0, offset), 2.0 * PI) {
+                if (u.im - PI).abs() < 1e-9
+                    && !cut_zeros.iter().any(|z: &Complex64| (z - u).norm() < 1e-9)
+                {
+                    cut_zeros.push(u);
+                }
+                break;
+            }
+        }
+    }
+    let mut unexplained = Vec::new();
+    for &(x, width) in &lip_features {
+        let known = |position: f64, size: f64, near_lip: &[Complex64]| {
+            near_lip
+                .iter()
+                .any(|u| (u.re - position).abs() < 3.0 * size.max((u.im - PI).abs()))
+        };
+        if known(x, width, &near_lip) {
+            continue;
+        }
+        match newton(t, Complex64::new(x, PI + 0.5 * width.min(1.0)), 2.0 * PI)
+            .filter(|u| u.im > PI && u.im - PI < 1.0)
+        {
+            Some(u) if !known(u.re, 0.0, &near_lip) => near_lip.push(u),
+            Some(_) => {}
+            None => unexplained.push((x, width)),
+        }
+    }
     Ok(Zeros {
         upper,
-        lip_features,
+        near_lip,
+        on_cut: cut_zeros,
+        lip_features: unexplained,
     })
 }
 

@@ -48,7 +48,7 @@ pub(crate) struct DValue {
     pub d: Complex64,
     /// dD/du with q = e^u.
     pub d_du: Complex64,
-    /// |P rho| + |L|, the size of the terms that cancel at a zero.
+    /// Sum of the magnitudes of the terms of D, which cancel at a zero.
     pub magnitude: f64,
 }
 
@@ -145,10 +145,17 @@ impl Transform {
         let d = p * rho + l;
         // dD/du = q dD/dq, with dx/du = gamma x.
         let d_du = q * dp * rho + p * rho_x * x * self.gamma + q * self.l[1];
+        // The size of the individual terms, which cancel at a zero.
+        let r = q.norm();
+        let p_terms = self
+            .p_coefficients()
+            .iter()
+            .rev()
+            .fold(0.0, |acc, c| acc * r + c.abs());
         DValue {
             d,
             d_du,
-            magnitude: (p * rho).norm() + l.norm(),
+            magnitude: p_terms * rho.norm() + self.l[0].abs() + self.l[1].abs() * r,
         }
     }
 
