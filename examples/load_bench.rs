@@ -1,0 +1,112 @@
+//! Closed-loop HTTP load generator for `scripts/load-bench.sh`.
+//!
+//! `cargo run --release --example load_bench -- URL SCENARIO SECONDS CONNECTIONS`
+//! with SCENARIO one of `health` (GET /health), `cached` (POST /impact, one body: every
+//! request after the first is a cache hit) or `distinct` (POST /impact, a new impactor
+//! velocity per request: every request is a cache miss and a solve). Each of CONNECTIONS
+//! workers sends one request at a time on its own keep-alive connection for SECONDS seconds.
+//! Prints one Markdown table row: scenario, requests/s, p50 and p99 latency (ms), errors.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime};
+
+const CASE: &str = include_str!("../tests/data/impact_cases.json");
+
+fn body_template() -> String {
+    let reference: serde_json::Value = serde_json::from_str(CASE).unwrap();
+    let mut request = reference["cases"][0]["request"].clone();
+    request["impactor"]["velocity"] = serde_json::json!("VELOCITY");
+    request.to_string()
+}
+
+#[tokio::main]
+async fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() != 5 {
+        eprintln!("usage: load_bench URL health|cached|distinct SECONDS CONNECTIONS");
+        std::process::exit(2);
+    }
+    let base = args[1].trim_end_matches('/').to_owned();
+    let scenario = args[2].clone();
+    let seconds: f64 = args[3].parse().expect("SECONDS");
+    let connections: usize = args[4].parse().expect("CONNECTIONS");
+    let template = Arc::new(body_template());
+    let cached_body = Arc::new(template.replace("\"VELOCITY\"", "3.0"));
+    // Distinct velocities from run to run, so that no run hits an earlier run's cache.
+    let offset = SystemTime::now()
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .unwrap()
+        .subsec_nanos() as f64
+        * 1e-12;
+    let counter = Arc::new(AtomicU64::new(0));
+    let errors = Arc::new(AtomicU64::new(0));
+    let deadline = Instant::now() + Duration::from_secs_f64(seconds);
+    let started = Instant::now();
+    let mut workers = Vec::new();
+    for _ in 0..connections {
+        let client = reqwest::Client::builder()
+            .pool_max_idle_per_host(1)
+            .build()
+            .unwrap();
+        let (base, scenario) = (base.clone(), scenario.clone());
+        let (template, cached_body) = (template.clone(), cached_body.clone());
+        let (counter, errors) = (counter.clone(), errors.clone());
+        workers.push(tokio::spawn(async move {
+            let mut latencies = Vec::with_capacity(1 << 16);
+            while Instant::now() < deadline {
+                let request = match scenario.as_str() {
+                    "health" => client.get(format!("{base}/health")),
+                    "cached" => client
+                        .post(format!("{base}/impact"))
+                        .header("content-type", "application/json")
+                        .body(cached_body.as_str().to_owned()),
+                    "distinct" => {
+                        let k = counter.fetch_add(1, Ordering::Relaxed) as f64;
+                        let velocity = 3.0 + offset + k * 1e-7;
+                        client
+                            .post(format!("{base}/impact"))
+                            .header("content-type", "application/json")
+                            .body(template.replace("\"VELOCITY\"", &format!("{velocity:?}")))
+                    }
+                    other => panic!("unknown scenario {other}"),
+                };
+                let t = Instant::now();
+                let ok = match request.send().await {
+                    Ok(response) => {
+                        let ok = response.status().is_success();
+                        ok && response.bytes().await.is_ok()
+                    }
+                    Err(_) => false,
+                };
+                if ok {
+                    latencies.push(t.elapsed().as_micros() as u64);
+                } else {
+                    errors.fetch_add(1, Ordering::Relaxed);
+                }
+            }
+            latencies
+        }));
+    }
+    let mut latencies = Vec::new();
+    for w in workers {
+        latencies.extend(w.await.unwrap());
+    }
+    let elapsed = started.elapsed().as_secs_f64();
+    latencies.sort_unstable();
+    let quantile = |q: f64| {
+        if latencies.is_empty() {
+            f64::NAN
+        } else {
+            let i = ((latencies.len() as f64 - 1.0) * q).round() as usize;
+            latencies[i] as f64 / 1000.0
+        }
+    };
+    println!(
+        "| {scenario} | {:.0} | {:.3} | {:.3} | {} |",
+        latencies.len() as f64 / elapsed,
+        quantile(0.50),
+        quantile(0.99),
+        errors.load(Ordering::Relaxed)
+    );
+}
