@@ -64,10 +64,13 @@ fn openapi_prints_the_committed_document() {
     assert_eq!(out.stdout, committed);
 }
 
+/// Arguments, environment, and a text the one-line error must contain.
+type Case<'a> = (&'a [&'a str], &'a [(&'a str, &'a str)], &'a str);
+
 #[test]
 fn bad_configuration_is_one_line_and_a_failure_exit() {
     let missing = std::env::temp_dir().join("head-impact-no-such-config.toml");
-    let cases: [(&[&str], &[(&str, &str)], &str); 4] = [
+    let cases: [Case; 4] = [
         (
             &["serve"],
             &[("HEAD_IMPACT_SERVER__BND", "x")],

@@ -46,6 +46,9 @@ async fn the_request_example_is_the_first_reference_case_and_works() {
     assert_eq!(app.post_impact(example.to_string()).await.status(), 200);
 }
 
+/// Finds one object of a request.
+type Locate = Box<dyn Fn(&mut Value) -> &mut Value>;
+
 /// The properties of the documented objects are exactly the fields the parser knows, each
 /// with a unit, a range and an example.
 #[test]
@@ -53,7 +56,7 @@ fn request_schemas_agree_with_the_parser() {
     let doc = document();
     let schemas = &doc["components"]["schemas"];
     let base = cases()[0]["request"].clone();
-    let objects: [(&str, &str, Box<dyn Fn(&mut Value) -> &mut Value>); 4] = [
+    let objects: [(&str, &str, Locate); 4] = [
         ("ImpactRequest", "", Box::new(|r| r)),
         ("Shell", "head.", Box::new(|r| &mut r["head"])),
         ("Contact", "contact.", Box::new(|r| &mut r["contact"])),
