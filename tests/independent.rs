@@ -319,7 +319,17 @@ fn scenario_in(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 300, failure_persistence: None, .. ProptestConfig::default() })]
+    // A fixed seed keeps CI reproducible; HEAD_IMPACT_RANDOM_SWEEP=1 draws fresh scenarios.
+    #![proptest_config(ProptestConfig {
+        cases: 300,
+        failure_persistence: None,
+        rng_seed: if std::env::var_os("HEAD_IMPACT_RANDOM_SWEEP").is_some() {
+            proptest::test_runner::RngSeed::Random
+        } else {
+            proptest::test_runner::RngSeed::Fixed(1)
+        },
+        .. ProptestConfig::default()
+    })]
 
     /// Over the validated range: no failure, finite figures, conjugate poles, and agreement with
     /// fixed Talbot to 1e-7 of the peak force.

@@ -371,38 +371,16 @@ impl Solution {
     }
 
     /// The zero of G in [lo, hi], where G(lo) > 0 >= G(hi).
-    fn refine_zero(&self, mut lo: f64, mut hi: f64) -> f64 {
-        let mut tau = 0.5 * (lo + hi);
-        for _ in 0..100 {
+    fn refine_zero(&self, lo: f64, hi: f64) -> f64 {
+        let start = 0.5 * (lo + hi);
+        bracketed_newton(lo, hi, start, |tau| {
             let jet = self.jet(tau);
-            if jet.value > 0.0 {
-                lo = tau;
-            } else {
-                hi = tau;
-            }
-            let newton = tau - jet.value / jet.slope;
-            let next = if newton > lo && newton < hi && newton.is_finite() {
-                newton
-            } else {
-                0.5 * (lo + hi)
-            };
-            if (next - tau).abs() <= 4.0 * f64::EPSILON * tau || hi - lo <= 4.0 * f64::EPSILON * hi
-            {
-                return next;
-            }
-            tau = next;
-        }
-        tau
+            (jet.value, jet.slope)
+        })
     }
 
     /// The maximum of G near the best sample, by Newton on G' bracketed in [lo, hi].
-    fn refine_peak(
-        &self,
-        mut lo: f64,
-        mut hi: f64,
-        sample_tau: f64,
-        sample_value: f64,
-    ) -> (f64, f64) {
+    fn refine_peak(&self, lo: f64, hi: f64, sample_tau: f64, sample_value: f64) -> (f64, f64) {
         let slope_lo = self.jet(lo).slope;
         let slope_hi = self.jet(hi).slope;
         if !(slope_lo > 0.0 && slope_hi < 0.0) {
@@ -419,27 +397,10 @@ impl Solution {
                     |b, c| if c.1 > b.1 { c } else { b },
                 );
         }
-        let mut tau = sample_tau.clamp(lo, hi);
-        for _ in 0..100 {
+        let tau = bracketed_newton(lo, hi, sample_tau.clamp(lo, hi), |tau| {
             let jet = self.jet(tau);
-            if jet.slope > 0.0 {
-                lo = tau;
-            } else {
-                hi = tau;
-            }
-            let newton = tau - jet.slope / jet.curvature;
-            let next = if newton > lo && newton < hi && newton.is_finite() {
-                newton
-            } else {
-                0.5 * (lo + hi)
-            };
-            if (next - tau).abs() <= 4.0 * f64::EPSILON * tau || hi - lo <= 4.0 * f64::EPSILON * hi
-            {
-                tau = next;
-                break;
-            }
-            tau = next;
-        }
+            (jet.slope, jet.curvature)
+        });
         (tau, self.jet(tau).value)
     }
 
@@ -506,6 +467,31 @@ impl Solution {
     pub fn cut_nodes(&self) -> usize {
         self.cut.s.len()
     }
+}
+
+/// The root of f in [lo, hi], where f(lo) > 0 >= f(hi), by Newton steps that fall back to
+/// bisection whenever they would leave the shrinking bracket; `f` returns (f, f').
+fn bracketed_newton(mut lo: f64, mut hi: f64, start: f64, f: impl Fn(f64) -> (f64, f64)) -> f64 {
+    let mut x = start;
+    for _ in 0..100 {
+        let (value, slope) = f(x);
+        if value > 0.0 {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        let newton = x - value / slope;
+        let next = if newton > lo && newton < hi && newton.is_finite() {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
+        if (next - x).abs() <= 4.0 * f64::EPSILON * x || hi - lo <= 4.0 * f64::EPSILON * hi {
+            return next;
+        }
+        x = next;
+    }
+    x
 }
 
 /// Streams G(k step), k = 0..count, updating each exponential by one multiplication.
