@@ -342,15 +342,6 @@ impl ImpactRequest {
     pub fn output(&self) -> &OutputSpec {
         &self.output
     }
-    /// Approximate number of bytes of the JSON answer, for cache weighing.
-    pub fn approximate_response_bytes(&self) -> usize {
-        let points = match &self.output {
-            OutputSpec::Grid { samples, .. } => *samples,
-            OutputSpec::Times(times) => times.len(),
-        };
-        1024 + 48 * points
-    }
-
     fn key(&self) -> (Vec<u64>, u8) {
         let mut key: Vec<u64> = self.scenario.bits().to_vec();
         let tag = match &self.output {

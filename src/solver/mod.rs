@@ -111,7 +111,6 @@ pub struct Solution {
     terms: Vec<PoleTerm>,
     cut: CutRule,
     poles: Vec<Complex64>,
-    transform: Transform,
 }
 
 /// G, G' and G'' at one scaled time.
@@ -182,7 +181,6 @@ impl Solution {
             terms,
             cut,
             poles,
-            transform,
         };
         // Self-check: F(0) = 0 ties the residues and the cut integral together.
         let at_zero = solution.jet(0.0).value;
@@ -452,15 +450,6 @@ impl Solution {
     /// Poles of F_bar on the principal sheet (1/s), conjugates included.
     pub fn poles(&self) -> &[Complex64] {
         &self.poles
-    }
-
-    /// The Laplace transform F_bar(p) of the contact force (N s) at a complex p on the
-    /// principal sheet, for independent checks of the inversion.
-    pub fn transform_at(&self, p: Complex64) -> Complex64 {
-        let q = p / self.omega;
-        let u = q.ln();
-        let value = self.transform.at_log(u);
-        self.transform.numerator(q) / value.d * self.force_scale / self.omega
     }
 
     /// Number of nodes of the discretised cut integral (0 for gamma = 1).

@@ -458,33 +458,19 @@ fn isolate(
     if depth > 60 {
         return Err(SolveError::MultipleZero);
     }
-    let mut found = Vec::new();
-    if u1 - u0 > y1 - y0 {
+    // Split the longer side (slightly off centre, away from symmetric zeros).
+    let halves = if u1 - u0 > y1 - y0 {
         let mid = 0.5 * (u0 + u1) + 1e-3 * (u1 - u0);
-        let left = count_in_rectangle(t, u0, mid, y0, y1)?;
-        found.extend(isolate(t, u0, mid, y0, y1, left, depth + 1)?);
-        found.extend(isolate(
-            t,
-            mid,
-            u1,
-            y0,
-            y1,
-            count.saturating_sub(left),
-            depth + 1,
-        )?);
+        [(u0, mid, y0, y1), (mid, u1, y0, y1)]
     } else {
         let mid = 0.5 * (y0 + y1) + 1e-3 * (y1 - y0);
-        let lower = count_in_rectangle(t, u0, u1, y0, mid)?;
-        found.extend(isolate(t, u0, u1, y0, mid, lower, depth + 1)?);
-        found.extend(isolate(
-            t,
-            u0,
-            u1,
-            mid,
-            y1,
-            count.saturating_sub(lower),
-            depth + 1,
-        )?);
+        [(u0, u1, y0, mid), (u0, u1, mid, y1)]
+    };
+    let (a0, a1, b0, b1) = halves[0];
+    let first = count_in_rectangle(t, a0, a1, b0, b1)?;
+    let mut found = Vec::new();
+    for ((x0, x1, z0, z1), n) in halves.into_iter().zip([first, count.saturating_sub(first)]) {
+        found.extend(isolate(t, x0, x1, z0, z1, n, depth + 1)?);
     }
     Ok(found)
 }
