@@ -303,8 +303,10 @@ pub fn batch_jobs(
     limits: &Limits,
     max_items: usize,
 ) -> Result<Vec<Result<ImpactRequest, Problem>>, Problem> {
-    let value: Value =
-        serde_json::from_slice(body).map_err(|e| Problem::malformed_json(e.to_string()))?;
+    let (value, repeated) = crate::model::json::parse(body).map_err(Problem::malformed_json)?;
+    if !repeated.is_empty() {
+        return Err(Problem::invalid(repeated));
+    }
     let invalid = |message: String| {
         Problem::invalid(vec![crate::model::FieldError::new("request body", message)])
     };

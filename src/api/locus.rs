@@ -149,15 +149,14 @@ fn range(
 /// # Errors
 /// A 400 problem for malformed JSON, a 422 problem listing every violation.
 pub fn parse(body: &[u8], limits: &Limits, max_points: usize) -> Result<LocusRequest, Problem> {
-    let value: Value =
-        serde_json::from_slice(body).map_err(|e| Problem::malformed_json(e.to_string()))?;
+    let (value, mut errors) = crate::model::json::parse(body).map_err(Problem::malformed_json)?;
     let Some(object) = value.as_object() else {
-        return Err(Problem::invalid(vec![FieldError::new(
+        errors.push(FieldError::new(
             "request body",
             "must be an object with either scenario and tau_eps, or dimensionless and zeta",
-        )]));
+        ));
+        return Err(Problem::invalid(errors));
     };
-    let mut errors = Vec::new();
     for key in object.keys() {
         if !["scenario", "tau_eps", "dimensionless", "zeta"].contains(&key.as_str()) {
             errors.push(FieldError::new(key.as_str(), "unknown field"));

@@ -108,9 +108,7 @@ pub struct RootsResponse {
 /// # Errors
 /// A 400 problem for malformed JSON, a 422 problem listing every violated rule.
 pub fn parse(body: &[u8], limits: &Limits) -> Result<ImpactRequest, Problem> {
-    let value: serde_json::Value =
-        serde_json::from_slice(body).map_err(|e| Problem::malformed_json(e.to_string()))?;
-    let mut errors = Vec::new();
+    let (value, mut errors) = crate::model::json::parse(body).map_err(Problem::malformed_json)?;
     if let Some(object) = value.as_object() {
         for field in ["output", "head_mass"] {
             if object.contains_key(field) {

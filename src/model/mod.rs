@@ -9,6 +9,7 @@
 //! [`ImpactRequest::from_json_slice`], which reports every violated rule at once.
 
 mod derived;
+pub(crate) mod json;
 mod parse;
 pub mod response;
 mod severity_request;

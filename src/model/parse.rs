@@ -155,10 +155,27 @@ impl<'a> Fields<'a> {
         for key in self.map.keys() {
             if !self.known.contains(&key.as_str()) {
                 errors.push(FieldError::new(
-                    self.path_of(key),
+                    self.path_of(&super::json::shown_name(key)),
                     format!("unknown field; expected one of: {}", self.known.join(", ")),
                 ));
             }
+        }
+    }
+}
+
+/// Parses `body` and validates it with `validate`; repeated object names are listed first among
+/// the violated rules.
+pub(super) fn validated_json<T>(
+    body: &[u8],
+    validate: impl FnOnce(&Value) -> Result<T, Vec<FieldError>>,
+) -> Result<T, RequestError> {
+    let (value, mut errors) = super::json::parse(body).map_err(RequestError::Syntax)?;
+    match validate(&value) {
+        Ok(valid) if errors.is_empty() => Ok(valid),
+        Ok(_) => Err(RequestError::Invalid(errors)),
+        Err(more) => {
+            errors.extend(more);
+            Err(RequestError::Invalid(errors))
         }
     }
 }
@@ -327,9 +344,7 @@ impl ImpactRequest {
     /// [`RequestError::Syntax`] if the bytes are not JSON, [`RequestError::Invalid`] with every
     /// violated rule otherwise.
     pub fn from_json_slice(body: &[u8], limits: &Limits) -> Result<Self, RequestError> {
-        let value: Value =
-            serde_json::from_slice(body).map_err(|e| RequestError::Syntax(e.to_string()))?;
-        Self::from_json_value(&value, limits).map_err(RequestError::Invalid)
+        validated_json(body, |value| Self::from_json_value(value, limits))
     }
 
     /// Validates a parsed JSON value.

@@ -67,9 +67,7 @@ impl SeverityRequest {
     /// [`RequestError::Syntax`] if the bytes are not JSON, [`RequestError::Invalid`] with every
     /// violated rule otherwise.
     pub fn from_json_slice(body: &[u8], limits: &Limits) -> Result<Self, RequestError> {
-        let value: Value =
-            serde_json::from_slice(body).map_err(|e| RequestError::Syntax(e.to_string()))?;
-        Self::from_json_value(&value, limits).map_err(RequestError::Invalid)
+        super::parse::validated_json(body, |value| Self::from_json_value(value, limits))
     }
 
     /// Validates a parsed JSON value.

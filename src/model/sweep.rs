@@ -118,9 +118,9 @@ impl SweepRequest {
         limits: &Limits,
         max_points: usize,
     ) -> Result<Self, RequestError> {
-        let value: Value =
-            serde_json::from_slice(body).map_err(|e| RequestError::Syntax(e.to_string()))?;
-        Self::from_json_value(&value, limits, max_points).map_err(RequestError::Invalid)
+        super::parse::validated_json(body, |value| {
+            Self::from_json_value(value, limits, max_points)
+        })
     }
 
     /// Validates a parsed JSON value; see [`SweepRequest::from_json_slice`].

@@ -6,6 +6,7 @@ mod batch;
 mod cache;
 mod cli;
 mod errors;
+mod hostile;
 mod impact;
 mod locus;
 mod metrics;

@@ -1,0 +1,217 @@
+//! Request bodies to JSON values, with every repeated object member reported.
+//!
+//! RFC 8259 §4 says the names of an object SHOULD be unique and leaves repeated names to the
+//! parser; `serde_json::Value` keeps the last one silently. For an engineering request that is a
+//! trap (`{"radius": 0.08, ..., "radius": 0.8}` would be solved with 0.8 and nobody told), so
+//! every repeated name is an error naming its path, like any other violated rule.
+//!
+//! Nesting deeper than serde_json's recursion limit (128) and numbers outside the range of f64
+//! are syntax errors of the underlying parser.
+
+use super::FieldError;
+use serde::de::{DeserializeSeed, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde_json::{Map, Number, Value};
+use std::fmt;
+
+/// Longest object name shown in an error path; longer names are cut (a client's 1 MB key must
+/// not come back in every answer).
+const SHOWN_NAME_CHARS: usize = 64;
+
+/// An object name as it may appear in an error path: cut after [`SHOWN_NAME_CHARS`] characters.
+pub(super) fn shown_name(name: &str) -> std::borrow::Cow<'_, str> {
+    match name.char_indices().nth(SHOWN_NAME_CHARS) {
+        None => std::borrow::Cow::Borrowed(name),
+        Some((end, _)) => std::borrow::Cow::Owned(format!("{}...", &name[..end])),
+    }
+}
+
+/// Parses `body` as JSON.
+///
+/// # Errors
+/// `Err(message)` if the bytes are not JSON (HTTP 400). Otherwise the value and one
+/// [`FieldError`] for each object name that occurs more than once (HTTP 422), named by its
+/// path (`head.radius`, `[3].output.times`); such a name keeps its first value.
+pub fn parse(body: &[u8]) -> Result<(Value, Vec<FieldError>), String> {
+    let mut repeated = Vec::new();
+    let mut deserializer = serde_json::Deserializer::from_slice(body);
+    let value = ValueSeed {
+        path: &Path::Root,
+        repeated: &mut repeated,
+    }
+    .deserialize(&mut deserializer)
+    .map_err(|e| e.to_string())?;
+    deserializer.end().map_err(|e| e.to_string())?;
+    Ok((value, repeated))
+}
+
+/// Where a value sits in the document; built on the stack only as deep as the parse goes.
+enum Path<'a> {
+    Root,
+    Member(&'a Path<'a>, &'a str),
+    Element(&'a Path<'a>, usize),
+}
+
+impl fmt::Display for Path<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Path::Root => Ok(()),
+            Path::Member(Path::Root, name) => write!(f, "{}", shown_name(name)),
+            Path::Member(parent, name) => write!(f, "{parent}.{}", shown_name(name)),
+            Path::Element(parent, index) => write!(f, "{parent}[{index}]"),
+        }
+    }
+}
+
+struct ValueSeed<'p, 'e> {
+    path: &'p Path<'p>,
+    repeated: &'e mut Vec<FieldError>,
+}
+
+impl<'de> DeserializeSeed<'de> for ValueSeed<'_, '_> {
+    type Value = Value;
+
+    fn deserialize<D: Deserializer<'de>>(self, deserializer: D) -> Result<Value, D::Error> {
+        deserializer.deserialize_any(self)
+    }
+}
+
+impl<'de> Visitor<'de> for ValueSeed<'_, '_> {
+    type Value = Value;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("any JSON value")
+    }
+
+    fn visit_bool<E>(self, v: bool) -> Result<Value, E> {
+        Ok(Value::Bool(v))
+    }
+
+    fn visit_i64<E>(self, v: i64) -> Result<Value, E> {
+        Ok(Value::Number(v.into()))
+    }
+
+    fn visit_u64<E>(self, v: u64) -> Result<Value, E> {
+        Ok(Value::Number(v.into()))
+    }
+
+    fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Value, E> {
+        Number::from_f64(v)
+            .map(Value::Number)
+            .ok_or_else(|| E::custom("number out of range"))
+    }
+
+    fn visit_str<E>(self, v: &str) -> Result<Value, E> {
+        Ok(Value::String(v.to_owned()))
+    }
+
+    fn visit_string<E>(self, v: String) -> Result<Value, E> {
+        Ok(Value::String(v))
+    }
+
+    fn visit_unit<E>(self) -> Result<Value, E> {
+        Ok(Value::Null)
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Value, A::Error> {
+        let mut items = Vec::with_capacity(seq.size_hint().unwrap_or(0).min(4096));
+        loop {
+            let path = Path::Element(self.path, items.len());
+            let seed = ValueSeed {
+                path: &path,
+                repeated: &mut *self.repeated,
+            };
+            match seq.next_element_seed(seed)? {
+                Some(item) => items.push(item),
+                None => return Ok(Value::Array(items)),
+            }
+        }
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Value, A::Error> {
+        let mut members = Map::new();
+        while let Some(name) = map.next_key::<String>()? {
+            let path = Path::Member(self.path, &name);
+            let value = map.next_value_seed(ValueSeed {
+                path: &path,
+                repeated: &mut *self.repeated,
+            })?;
+            if members.contains_key(&name) {
+                let field = path.to_string();
+                // Report a name once however often it repeats.
+                if !self.repeated.iter().any(|e| e.field == field) {
+                    self.repeated.push(FieldError::new(
+                        field,
+                        "occurs more than once in its object; JSON names must be unique \
+                         (RFC 8259 section 4), so it is not clear which value is meant",
+                    ));
+                }
+            } else {
+                members.insert(name, value);
+            }
+        }
+        Ok(Value::Object(members))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn repeated_fields(body: &str) -> Vec<String> {
+        parse(body.as_bytes())
+            .unwrap()
+            .1
+            .into_iter()
+            .map(|e| e.field)
+            .collect()
+    }
+
+    #[test]
+    fn values_equal_serde_json_values() {
+        let body = r#"{"a": [1, -2, 3.5e-300, true, null, "x\u00e9"], "b": {"c": {}}, "d": []}"#;
+        let (value, repeated) = parse(body.as_bytes()).unwrap();
+        assert!(repeated.is_empty());
+        assert_eq!(value, serde_json::from_str::<Value>(body).unwrap());
+    }
+
+    #[test]
+    fn repeated_names_are_reported_with_their_paths() {
+        assert_eq!(
+            repeated_fields(r#"{"head": {"radius": 1, "radius": 2, "radius": 3}, "x": 1, "x": 2}"#),
+            ["head.radius", "x"]
+        );
+        assert_eq!(
+            repeated_fields(r#"[{"a": 1}, {"output": {"times": [0], "times": [1]}}]"#),
+            ["[1].output.times"]
+        );
+        assert!(repeated_fields(r#"{"a": {"b": 1}, "c": {"b": 1}}"#).is_empty());
+    }
+
+    #[test]
+    fn the_first_value_of_a_repeated_name_is_kept_and_flagged() {
+        let (value, repeated) = parse(br#"{"v": 1, "v": 2}"#).unwrap();
+        assert_eq!(value["v"], 1);
+        assert_eq!(repeated.len(), 1);
+    }
+
+    #[test]
+    fn long_names_are_cut_in_paths() {
+        let name = "k".repeat(10_000);
+        let body = format!(r#"{{"{name}": 1, "{name}": 2}}"#);
+        let fields = repeated_fields(&body);
+        assert_eq!(fields.len(), 1);
+        assert_eq!(fields[0].len(), SHOWN_NAME_CHARS + 3);
+    }
+
+    #[test]
+    fn syntax_errors_and_excessive_nesting_are_errors() {
+        assert!(parse(b"{\"a\": 1,}").is_err());
+        assert!(parse(b"{} {}").is_err());
+        assert!(parse(b"1e400").is_err());
+        let deep = format!("{}{}", "[".repeat(100_000), "]".repeat(100_000));
+        let message = parse(deep.as_bytes()).unwrap_err();
+        assert!(message.contains("recursion limit"), "{message}");
+        let fine = format!("{}{}", "[".repeat(100), "]".repeat(100));
+        assert!(parse(fine.as_bytes()).is_ok());
+    }
+}
