@@ -64,6 +64,9 @@ pub fn impact(request: &ImpactRequest) -> Result<ImpactResponse, SolveError> {
     )
     .then_some(&force[..]);
     let severity = impact_severity(request, &solution, &summary, resampled)?;
+    if let Some(figure) = severity.first_non_finite() {
+        return Err(SolveError::NonFinite(figure));
+    }
     let poles = solution
         .poles()
         .iter()

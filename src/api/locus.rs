@@ -104,7 +104,10 @@ fn range(
     };
     for key in object.keys() {
         if !["min", "max", "points"].contains(&key.as_str()) {
-            errors.push(FieldError::new(format!("{path}.{key}"), "unknown field"));
+            errors.push(FieldError::new(
+                format!("{path}.{}", crate::model::shown::text(key)),
+                "unknown field",
+            ));
         }
     }
     let number = |key: &str, errors: &mut Vec<FieldError>| {
@@ -159,7 +162,10 @@ pub fn parse(body: &[u8], limits: &Limits, max_points: usize) -> Result<LocusReq
     };
     for key in object.keys() {
         if !["scenario", "tau_eps", "dimensionless", "zeta"].contains(&key.as_str()) {
-            errors.push(FieldError::new(key.as_str(), "unknown field"));
+            errors.push(FieldError::new(
+                crate::model::shown::text(key),
+                "unknown field",
+            ));
         }
     }
     let physical = object.contains_key("scenario");
@@ -222,7 +228,7 @@ pub fn parse(body: &[u8], limits: &Limits, max_points: usize) -> Result<LocusReq
     for key in form.keys() {
         if !["b_star", "xi", "gamma"].contains(&key.as_str()) {
             errors.push(FieldError::new(
-                format!("dimensionless.{key}"),
+                format!("dimensionless.{}", crate::model::shown::text(key)),
                 "unknown field",
             ));
         }

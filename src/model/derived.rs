@@ -105,6 +105,16 @@ pub(super) fn check_representable(scenario: &Scenario) -> Result<(), Vec<FieldEr
             ));
         }
     }
+    // The severity block reports when the waves reach the antipode of the head.
+    let antipode = std::f64::consts::PI * scenario.head.radius;
+    let slowest = derived.head.transverse_wave_speed;
+    if errors.is_empty() && !(antipode.is_finite() && (antipode / slowest).is_finite()) {
+        errors.push(FieldError::new(
+            "head.radius",
+            "the antipode arrival time pi R / c of the head waves overflows; head.radius, \
+             head.youngs_modulus and head.density are too extreme together",
+        ));
+    }
     let omega_sum = derived.head.omega_inf_squared + derived.impactor.omega_inf_squared;
     if errors.is_empty()
         && !(omega_sum.is_finite() && (omega_sum.sqrt() * scenario.contact.tau_eps).is_finite())
@@ -120,7 +130,7 @@ pub(super) fn check_representable(scenario: &Scenario) -> Result<(), Vec<FieldEr
             format!(
                 "tau_sigma = tau_eps (e_inf/e0)^(1/gamma) = {} s is not representable; \
                  raise gamma or bring e_inf closer to e0",
-                derived.tau_sigma
+                super::shown::Num(derived.tau_sigma)
             ),
         ));
     }

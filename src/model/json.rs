@@ -8,22 +8,11 @@
 //! Nesting deeper than serde_json's recursion limit (128) and numbers outside the range of f64
 //! are syntax errors of the underlying parser.
 
+use super::shown;
 use super::FieldError;
 use serde::de::{DeserializeSeed, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde_json::{Map, Number, Value};
 use std::fmt;
-
-/// Longest object name shown in an error path; longer names are cut (a client's 1 MB key must
-/// not come back in every answer).
-const SHOWN_NAME_CHARS: usize = 64;
-
-/// An object name as it may appear in an error path: cut after [`SHOWN_NAME_CHARS`] characters.
-pub(super) fn shown_name(name: &str) -> std::borrow::Cow<'_, str> {
-    match name.char_indices().nth(SHOWN_NAME_CHARS) {
-        None => std::borrow::Cow::Borrowed(name),
-        Some((end, _)) => std::borrow::Cow::Owned(format!("{}...", &name[..end])),
-    }
-}
 
 /// Parses `body` as JSON.
 ///
@@ -55,8 +44,8 @@ impl fmt::Display for Path<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Path::Root => Ok(()),
-            Path::Member(Path::Root, name) => write!(f, "{}", shown_name(name)),
-            Path::Member(parent, name) => write!(f, "{parent}.{}", shown_name(name)),
+            Path::Member(Path::Root, name) => write!(f, "{}", shown::text(name)),
+            Path::Member(parent, name) => write!(f, "{parent}.{}", shown::text(name)),
             Path::Element(parent, index) => write!(f, "{parent}[{index}]"),
         }
     }
@@ -200,7 +189,7 @@ mod tests {
         let body = format!(r#"{{"{name}": 1, "{name}": 2}}"#);
         let fields = repeated_fields(&body);
         assert_eq!(fields.len(), 1);
-        assert_eq!(fields[0].len(), SHOWN_NAME_CHARS + 3);
+        assert_eq!(fields[0].len(), shown::SHOWN_CHARS + 3);
     }
 
     #[test]

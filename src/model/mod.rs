@@ -9,10 +9,12 @@
 //! [`ImpactRequest::from_json_slice`], which reports every violated rule at once.
 
 mod derived;
+use shown::Num;
 pub(crate) mod json;
 mod parse;
 pub mod response;
 mod severity_request;
+pub(crate) mod shown;
 mod sweep;
 
 pub use derived::{BodyDerived, Derived};
@@ -63,7 +65,10 @@ impl Shell {
         if !poisson_ratio.is_finite() || poisson_ratio <= -1.0 || poisson_ratio >= 0.5 {
             errors.push(FieldError::new(
                 field("poisson_ratio"),
-                format!("must lie strictly between -1 and 0.5, got {poisson_ratio}"),
+                format!(
+                    "must lie strictly between -1 and 0.5, got {}",
+                    Num(poisson_ratio)
+                ),
             ));
         }
         if !velocity.is_finite() {
@@ -75,7 +80,11 @@ impl Shell {
         if errors.is_empty() && thickness >= radius {
             errors.push(FieldError::new(
                 field("thickness"),
-                format!("must be smaller than the radius {radius} m, got {thickness} m"),
+                format!(
+                    "must be smaller than the radius {} m, got {} m",
+                    Num(radius),
+                    Num(thickness)
+                ),
             ));
         }
         if errors.is_empty() {
@@ -158,13 +167,17 @@ impl Contact {
         } else if e0.is_finite() && e_inf < e0 {
             errors.push(FieldError::new(
                 "contact.e_inf",
-                format!("must be at least e0 = {e0} N/m (unrelaxed >= relaxed), got {e_inf}"),
+                format!(
+                    "must be at least e0 = {} N/m (unrelaxed >= relaxed), got {}",
+                    Num(e0),
+                    Num(e_inf)
+                ),
             ));
         }
         if !gamma.is_finite() || gamma <= 0.0 || gamma > 1.0 {
             errors.push(FieldError::new(
                 "contact.gamma",
-                format!("must satisfy 0 < gamma <= 1, got {gamma}"),
+                format!("must satisfy 0 < gamma <= 1, got {}", Num(gamma)),
             ));
         }
         positive(&mut errors, "contact.tau_eps", tau_eps, "s");
@@ -225,8 +238,9 @@ impl Scenario {
             errors.push(FieldError::new(
                 "contact.radius",
                 format!(
-                    "must not exceed the smaller shell radius {smaller} m, got {} m",
-                    contact.radius
+                    "must not exceed the smaller shell radius {} m, got {} m",
+                    Num(smaller),
+                    Num(contact.radius)
                 ),
             ));
         }
@@ -235,7 +249,8 @@ impl Scenario {
                 "impactor.velocity",
                 format!(
                     "must be greater than head.velocity = {} m/s so that the bodies approach, got {} m/s",
-                    head.velocity, impactor.velocity
+                    Num(head.velocity),
+                    Num(impactor.velocity)
                 ),
             ));
         }
@@ -353,7 +368,10 @@ impl HeadMass {
         } else {
             Err(FieldError::new(
                 "head_mass",
-                format!("must be a finite number greater than 0 (kg), got {kilograms}"),
+                format!(
+                    "must be a finite number greater than 0 (kg), got {}",
+                    Num(kilograms)
+                ),
             ))
         }
     }
@@ -442,7 +460,10 @@ fn positive(errors: &mut Vec<FieldError>, field: &str, value: f64, unit: &str) {
     if !value.is_finite() || value <= 0.0 {
         errors.push(FieldError::new(
             field,
-            format!("must be a finite number greater than 0 ({unit}), got {value}"),
+            format!(
+                "must be a finite number greater than 0 ({unit}), got {}",
+                Num(value)
+            ),
         ));
     }
 }

@@ -1,5 +1,6 @@
 //! JSON to validated domain types, reporting every violated rule with its field path.
 
+use super::shown::Num;
 use super::{Contact, HeadMass, ImpactRequest, OutputSpec, Scenario, Shell};
 use serde::Serialize;
 use serde_json::{Map, Value};
@@ -155,7 +156,7 @@ impl<'a> Fields<'a> {
         for key in self.map.keys() {
             if !self.known.contains(&key.as_str()) {
                 errors.push(FieldError::new(
-                    self.path_of(&super::json::shown_name(key)),
+                    self.path_of(&super::shown::text(key)),
                     format!("unknown field; expected one of: {}", self.known.join(", ")),
                 ));
             }
@@ -290,7 +291,10 @@ fn output(value: &Value, limits: &Limits, errors: &mut Vec<FieldError>) -> Optio
             let path = format!("output.times[{i}]");
             if let Some(t) = number_at(t, &path, "s", errors) {
                 if t < 0.0 {
-                    errors.push(FieldError::new(path, format!("must be >= 0 s, got {t}")));
+                    errors.push(FieldError::new(
+                        path,
+                        format!("must be >= 0 s, got {}", Num(t)),
+                    ));
                 } else {
                     parsed.push(t);
                 }
@@ -308,7 +312,8 @@ fn output(value: &Value, limits: &Limits, errors: &mut Vec<FieldError>) -> Optio
                     "output.samples",
                     format!(
                         "must be an integer from 2 to {}, got {}",
-                        limits.max_samples, v
+                        limits.max_samples,
+                        super::shown::value(v)
                     ),
                 ));
                 ok = false;
@@ -323,7 +328,7 @@ fn output(value: &Value, limits: &Limits, errors: &mut Vec<FieldError>) -> Optio
             Some(t) => {
                 errors.push(FieldError::new(
                     "output.t_end",
-                    format!("must be > 0 s, got {t}"),
+                    format!("must be > 0 s, got {}", Num(t)),
                 ));
                 ok = false;
                 None

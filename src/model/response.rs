@@ -313,3 +313,57 @@ impl From<&crate::severity::Criteria> for CriteriaResponse {
         }
     }
 }
+
+impl ImpactSeverity {
+    /// The first figure of the block that is not a finite number, by its JSON path; `None` when
+    /// all are finite. Extreme but admissible inputs (a head mass of 1e-300 kg, say) can push
+    /// accelerations or pressures past the range of f64, and such an answer must be refused,
+    /// not sent with nulls.
+    pub fn first_non_finite(&self) -> Option<&'static str> {
+        let a = &self.rigid_head_acceleration;
+        let mut figures = vec![
+            ("severity.head_mass", self.head_mass),
+            ("severity.peak_contact_pressure", self.peak_contact_pressure),
+            ("severity.head_velocity_change", self.head_velocity_change),
+            (
+                "severity.antipode_arrival.longitudinal",
+                self.antipode_arrival.longitudinal,
+            ),
+            (
+                "severity.antipode_arrival.transverse",
+                self.antipode_arrival.transverse,
+            ),
+            ("severity.rigid_head_acceleration.gsi", a.gsi),
+            (
+                "severity.rigid_head_acceleration.peak_acceleration",
+                a.peak_acceleration.value,
+            ),
+            (
+                "severity.rigid_head_acceleration.peak_acceleration.time",
+                a.peak_acceleration.time,
+            ),
+        ];
+        for (name, w) in [
+            ("severity.rigid_head_acceleration.hic15", a.hic15),
+            ("severity.rigid_head_acceleration.hic36", a.hic36),
+        ] {
+            figures.extend([(name, w.value), (name, w.t1), (name, w.t2)]);
+        }
+        if let Some(clip) = a.clip_3ms {
+            figures.extend([
+                ("severity.rigid_head_acceleration.clip_3ms", clip.continuous),
+                ("severity.rigid_head_acceleration.clip_3ms", clip.cumulative),
+            ]);
+        }
+        for curve in &a.risk {
+            figures.push(("severity.rigid_head_acceleration.risk", curve.hic));
+            for p in &curve.probabilities {
+                figures.push(("severity.rigid_head_acceleration.risk", p.probability));
+            }
+        }
+        figures
+            .into_iter()
+            .find(|(_, x)| !x.is_finite())
+            .map(|(name, _)| name)
+    }
+}

@@ -10,6 +10,7 @@
 //! ```
 
 use super::parse::{kind, number_at, Fields};
+use super::shown::{self, Num};
 use super::{FieldError, Limits, RequestError};
 use crate::severity::{ChannelFrequencyClass, FilterError, Pulse, PulseArray, STANDARD_GRAVITY};
 use serde_json::Value;
@@ -148,7 +149,10 @@ impl SeverityRequest {
                         Some(m) => {
                             errors.push(FieldError::new(
                                 "mass",
-                                format!("must be a finite number greater than 0 (kg), got {m}"),
+                                format!(
+                                    "must be a finite number greater than 0 (kg), got {}",
+                                    Num(m)
+                                ),
                             ));
                             None
                         }
@@ -185,7 +189,8 @@ impl SeverityRequest {
                     errors.push(FieldError::new(
                         "cfc",
                         format!(
-                            "must be an SAE J211 channel frequency class: 60, 180, 600 or 1000, got {v}"
+                            "must be an SAE J211 channel frequency class: 60, 180, 600 or 1000, got {}",
+                            shown::value(v)
                         ),
                     ));
                     None
@@ -209,9 +214,9 @@ impl SeverityRequest {
                     format!("time[{k}]"),
                     format!(
                         "times must be strictly increasing: {} s is not greater than time[{}] = {} s",
-                        time[k],
+                        Num(time[k]),
                         k - 1,
-                        time[k - 1]
+                        Num(time[k - 1])
                     ),
                 ));
             }
@@ -283,7 +288,7 @@ fn acceleration_unit(
         Some(other) => {
             errors.push(FieldError::new(
                 "unit",
-                format!("must be \"g\" or \"m/s2\", got {other}"),
+                format!("must be \"g\" or \"m/s2\", got {}", shown::value(other)),
             ));
             None
         }

@@ -9,6 +9,7 @@
 //! request, named `base.<field>`.
 
 use super::parse::{kind, Fields};
+use super::shown::{self, Num};
 use super::{FieldError, ImpactRequest, Limits, RequestError};
 use serde_json::{Map, Value};
 
@@ -180,7 +181,8 @@ impl SweepRequest {
                     errors.push(FieldError::new(
                         "parameter",
                         format!(
-                            "{path:?} is not a numeric field of an /impact request; expected one of: {}",
+                            "{:?} is not a numeric field of an /impact request; expected one of: {}",
+                            shown::text(path),
                             SWEEPABLE_FIELDS.join(", ")
                         ),
                     ));
@@ -347,7 +349,7 @@ fn range_values(
             Some(n as usize)
         }
         other => {
-            let got = other.map_or_else(|| "nothing".to_owned(), |(v, _)| v.to_string());
+            let got = other.map_or_else(|| "nothing".to_owned(), |(v, _)| shown::value(v));
             errors.push(FieldError::new(
                 "range.points",
                 format!(
@@ -364,7 +366,7 @@ fn range_values(
         Some(other) => {
             errors.push(FieldError::new(
                 "range.scale",
-                format!("must be \"linear\" or \"log\", got {other}"),
+                format!("must be \"linear\" or \"log\", got {}", shown::value(other)),
             ));
             None
         }
@@ -373,13 +375,17 @@ fn range_values(
         if max <= min {
             errors.push(FieldError::new(
                 "range.max",
-                format!("must be greater than range.min = {min}, got {max}"),
+                format!(
+                    "must be greater than range.min = {}, got {}",
+                    Num(min),
+                    Num(max)
+                ),
             ));
         }
         if scale == Some(RangeScale::Log) && min <= 0.0 {
             errors.push(FieldError::new(
                 "range.min",
-                format!("must be greater than 0 for a log scale, got {min}"),
+                format!("must be greater than 0 for a log scale, got {}", Num(min)),
             ));
         }
     }

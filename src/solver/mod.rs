@@ -448,7 +448,8 @@ impl Solution {
     /// Summary figures: peak, its time, the contact duration and the impulse.
     ///
     /// # Errors
-    /// [`SolveError::NonFinite`] if any figure is not finite.
+    /// [`SolveError::NonFinite`] if any figure is not finite; [`SolveError::Accuracy`] if the
+    /// peak is not positive (the force is lost in rounding).
     pub fn summary(&self) -> Result<Summary, SolveError> {
         let oscillation = self
             .terms
@@ -496,6 +497,11 @@ impl Solution {
             || summary.contact_duration.is_some_and(|v| !v.is_finite())
         {
             return Err(SolveError::NonFinite("summary figure"));
+        }
+        // F rises from 0 with slope E_inf dV > 0, so a peak <= 0 is cancellation, not physics
+        // (seen for wave speeds near 1e48 m/s, where the force is rounding noise).
+        if summary.peak_force <= 0.0 {
+            return Err(SolveError::Accuracy("peak force"));
         }
         Ok(summary)
     }

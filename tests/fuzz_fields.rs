@@ -1,0 +1,390 @@
+//! Solver fuzzing below the HTTP layer: every numeric field of a request set to raw f64 bit
+//! patterns (NaN, infinities, signed zeros, subnormals, the ends of the range, values just inside
+//! and just outside each bound, random bits), one field at a time and several at once.
+//!
+//! For every input either the constructors reject it with field errors that name a field the
+//! mutation touched (or one whose rule it feeds), or the whole answer of `head_impact::impact` is
+//! finite, or the solver refuses with its reason. Never a panic, never a NaN or infinity.
+//!
+//! Deterministic (a fixed seed), so a failure can be replayed; `HEAD_IMPACT_FUZZ_ROUNDS` raises
+//! the number of random rounds (default 3000).
+
+use head_impact::model::{Contact, FieldError, HeadMass, ImpactRequest, Limits, OutputSpec};
+use head_impact::model::{Scenario, Shell};
+use serde_json::Value;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+const FIELDS: [&str; 17] = [
+    "head.radius",
+    "head.thickness",
+    "head.density",
+    "head.youngs_modulus",
+    "head.poisson_ratio",
+    "head.velocity",
+    "impactor.radius",
+    "impactor.thickness",
+    "impactor.density",
+    "impactor.youngs_modulus",
+    "impactor.poisson_ratio",
+    "impactor.velocity",
+    "contact.radius",
+    "contact.e0",
+    "contact.e_inf",
+    "contact.gamma",
+    "contact.tau_eps",
+];
+
+/// Fields whose rules a change of `field` can break: its own, and the cross-field and derived
+/// rules it feeds (thickness < radius, contact radius <= shell radius, e_inf >= e0, closing
+/// speed, representable wave speeds and masses, representable tau_sigma).
+fn may_be_named(field: &str) -> Vec<String> {
+    let (body, name) = field.split_once('.').unwrap();
+    let mut named = vec![field.to_owned()];
+    let mut add = |f: &str| named.push(f.to_owned());
+    match (body, name) {
+        ("head" | "impactor", "velocity") => add("impactor.velocity"),
+        ("head" | "impactor", _) => {
+            add(&format!("{body}.radius"));
+            add(&format!("{body}.thickness"));
+            add(&format!("{body}.density"));
+            add("contact.radius");
+            add("contact.e_inf");
+        }
+        ("contact", "radius") => {
+            add("head.density");
+            add("impactor.density");
+            add("contact.e_inf");
+        }
+        ("contact", _) => {
+            add("contact.e_inf");
+            add("contact.gamma");
+            add("head.density");
+            add("impactor.density");
+        }
+        _ => unreachable!("{field}"),
+    }
+    named
+}
+
+/// The 17 scenario numbers in the order of [`FIELDS`].
+fn numbers_of(request: &Value) -> [f64; 17] {
+    let mut out = [0.0; 17];
+    for (slot, field) in out.iter_mut().zip(FIELDS) {
+        let (body, name) = field.split_once('.').unwrap();
+        *slot = request[body][name].as_f64().unwrap();
+    }
+    out
+}
+
+fn scenario_of(x: &[f64; 17]) -> Result<Scenario, Vec<FieldError>> {
+    let head = Shell::new("head", x[0], x[1], x[2], x[3], x[4], x[5]);
+    let impactor = Shell::new("impactor", x[6], x[7], x[8], x[9], x[10], x[11]);
+    let contact = Contact::new(x[12], x[13], x[14], x[15], x[16]);
+    match (head, impactor, contact) {
+        (Ok(h), Ok(i), Ok(c)) => Scenario::new(h, i, c),
+        (h, i, c) => Err([h.err(), i.err(), c.err()]
+            .into_iter()
+            .flatten()
+            .flatten()
+            .collect()),
+    }
+}
+
+/// Values that probe the floating-point range and each field's bounds near `base`.
+fn probes(base: f64, others: &[f64; 17]) -> Vec<f64> {
+    let mut v = vec![
+        f64::NAN,
+        -f64::NAN,
+        f64::from_bits(0x7ff0_0000_0000_0001), // a signalling NaN
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        0.0,
+        -0.0,
+        f64::from_bits(1), // smallest subnormal
+        -f64::from_bits(1),
+        f64::from_bits(0x000f_ffff_ffff_ffff), // largest subnormal
+        f64::MIN_POSITIVE,
+        1e-300,
+        -1e-300,
+        1e300,
+        -1e300,
+        f64::MAX,
+        -f64::MAX,
+        f64::EPSILON,
+        -1.0,
+        1.0,
+        0.5,
+        base,
+        -base,
+        base * 1e6,
+        base * 1e-6,
+        base * 1e150,
+        base * 1e-150,
+    ];
+    // Bounds: Poisson's ratio (-1, 0.5), gamma (0, 1], thickness < radius, contact radius <=
+    // the smaller shell radius, e_inf >= e0; and the base value itself, each +- one ulp.
+    let bounds = [
+        -1.0,
+        0.5,
+        1.0,
+        base,
+        others[0],
+        others[6],
+        others[0].min(others[6]),
+        others[13],
+    ];
+    for b in bounds {
+        v.extend([b, b.next_up(), b.next_down()]);
+    }
+    v
+}
+
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Null is allowed only where the contract says a value may be absent.
+const MAY_BE_NULL: [&str; 3] = [
+    "contact_duration",
+    "severity.rigid_head_acceleration.clip_3ms",
+    "severity.rigid_head_acceleration.filter",
+];
+
+/// Every number of an answer is finite: serde_json writes NaN and infinity as null, so a null
+/// anywhere else is a non-finite number.
+fn assert_finite(value: &Value, path: &str, context: &str) {
+    match value {
+        Value::Null => assert!(
+            MAY_BE_NULL.contains(&path),
+            "{context}: {path} is null (non-finite)"
+        ),
+        Value::Number(n) => assert!(n.as_f64().unwrap().is_finite(), "{context}: {path}"),
+        Value::Array(items) => {
+            for (i, item) in items.iter().enumerate() {
+                assert_finite(item, &format!("{path}[{i}]"), context);
+            }
+        }
+        Value::Object(members) => {
+            for (name, item) in members {
+                let path = if path.is_empty() {
+                    name.clone()
+                } else {
+                    format!("{path}.{name}")
+                };
+                assert_finite(item, &path, context);
+            }
+        }
+        Value::Bool(_) | Value::String(_) => {}
+    }
+}
+
+#[derive(Default)]
+struct Tally {
+    rejected: usize,
+    solved: usize,
+    refused: usize,
+}
+
+/// Solves `request`, checking that nothing panics and the answer is finite or a refusal.
+fn check_solve(request: &ImpactRequest, context: &str, tally: &mut Tally) {
+    match catch_unwind(AssertUnwindSafe(|| head_impact::impact(request))) {
+        Err(_) => panic!("{context}: the solver panicked"),
+        Ok(Ok(answer)) => {
+            let value = serde_json::to_value(&answer).unwrap();
+            assert_finite(&value, "", context);
+            assert!(
+                answer.peak_force > 0.0,
+                "{context}: peak {} at {} s, contact {:?}",
+                answer.peak_force,
+                answer.time_of_peak,
+                answer.contact_duration
+            );
+            tally.solved += 1;
+        }
+        Ok(Err(refusal)) => {
+            assert!(!refusal.to_string().is_empty(), "{context}");
+            tally.refused += 1;
+        }
+    }
+}
+
+/// Builds and solves a scenario whose `mutated` fields were changed.
+fn check(numbers: &[f64; 17], mutated: &[usize], tally: &mut Tally) {
+    let context = format!(
+        "{:?}",
+        mutated
+            .iter()
+            .map(|&i| (FIELDS[i], numbers[i], numbers[i].to_bits()))
+            .collect::<Vec<_>>()
+    );
+    let built = catch_unwind(|| scenario_of(numbers))
+        .unwrap_or_else(|_| panic!("{context}: a constructor panicked"));
+    match built {
+        Err(errors) => {
+            assert!(!errors.is_empty(), "{context}");
+            let allowed: Vec<String> = mutated
+                .iter()
+                .flat_map(|&i| may_be_named(FIELDS[i]))
+                .collect();
+            for e in &errors {
+                assert!(FIELDS.contains(&e.field.as_str()), "{context}: {e}");
+                assert!(allowed.contains(&e.field), "{context}: unrelated {e}");
+                assert!(
+                    !e.message.is_empty() && e.message.len() < 400,
+                    "{context}: {e}"
+                );
+            }
+            tally.rejected += 1;
+        }
+        Ok(scenario) => {
+            let request = ImpactRequest::new(scenario, OutputSpec::default());
+            check_solve(&request, &context, tally);
+        }
+    }
+}
+
+fn bases() -> Vec<[f64; 17]> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/impact_cases.json");
+    let reference: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    reference["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|case| numbers_of(&case["request"]))
+        .collect()
+}
+
+#[test]
+fn every_field_at_every_probe_is_rejected_by_name_or_solved_finite() {
+    let mut tally = Tally::default();
+    for base in bases() {
+        for field in 0..FIELDS.len() {
+            for probe in probes(base[field], &base) {
+                let mut numbers = base;
+                numbers[field] = probe;
+                check(&numbers, &[field], &mut tally);
+            }
+        }
+    }
+    eprintln!(
+        "single-field probes: {} rejected, {} solved, {} refused",
+        tally.rejected, tally.solved, tally.refused
+    );
+    assert!(tally.rejected > 0 && tally.solved > 0);
+}
+
+#[test]
+fn random_bits_in_several_fields_are_rejected_by_name_or_solved_finite() {
+    let rounds: usize = std::env::var("HEAD_IMPACT_FUZZ_ROUNDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3000);
+    let bases = bases();
+    let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+    let mut tally = Tally::default();
+    for _ in 0..rounds {
+        let mut numbers = bases[rng.below(bases.len())];
+        let mut mutated = Vec::new();
+        for _ in 0..=rng.below(3) {
+            let field = rng.below(FIELDS.len());
+            numbers[field] = match rng.below(3) {
+                // Raw bits: mostly huge, tiny or NaN.
+                0 => f64::from_bits(rng.next()),
+                // Within 30 decades of the base, either sign: often valid, often extreme.
+                1 => {
+                    let sign = if rng.below(4) == 0 { -1.0 } else { 1.0 };
+                    sign * numbers[field] * 10f64.powf(60.0 * rng.unit() - 30.0)
+                }
+                // Within a factor 2 of the base: mostly valid, exercising the solver.
+                _ => numbers[field] * (0.5 + 1.5 * rng.unit()),
+            };
+            mutated.push(field);
+        }
+        check(&numbers, &mutated, &mut tally);
+    }
+    eprintln!(
+        "random rounds: {} rejected, {} solved, {} refused",
+        tally.rejected, tally.solved, tally.refused
+    );
+    assert!(tally.rejected > 0 && tally.solved > 0);
+}
+
+#[test]
+fn head_mass_and_output_options_at_the_probes() {
+    let reference = bases()[0];
+    let scenario = scenario_of(&reference).unwrap();
+    let mut tally = Tally::default();
+    for probe in probes(4.5, &reference) {
+        match HeadMass::new(probe) {
+            Ok(mass) => {
+                let request =
+                    ImpactRequest::new(scenario, OutputSpec::default()).with_head_mass(mass);
+                check_solve(&request, &format!("head_mass {probe:e}"), &mut tally);
+            }
+            Err(e) => {
+                assert_eq!(e.field, "head_mass");
+                assert!(!(probe.is_finite() && probe > 0.0), "{probe} rejected");
+            }
+        }
+    }
+    // The output options arrive only as JSON, where NaN and infinity cannot be written; the
+    // finite probes go through the JSON parser, which must name the field.
+    let base_json = {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/impact_cases.json");
+        let reference: Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        reference["cases"][0]["request"].clone()
+    };
+    let limits = Limits::default();
+    let finite: Vec<f64> = probes(1e-4, &reference)
+        .into_iter()
+        .filter(|x| x.is_finite())
+        .chain([2.0, 3.0, 65_536.0, 65_537.0, 2.5, 1.0])
+        .collect();
+    for probe in finite {
+        for (field, output) in [
+            (
+                "output.t_end",
+                serde_json::json!({ "samples": 64, "t_end": probe }),
+            ),
+            ("output.samples", serde_json::json!({ "samples": probe })),
+            (
+                "output.times[1]",
+                serde_json::json!({ "times": [0.0, probe, 1e-4] }),
+            ),
+        ] {
+            let mut body = base_json.clone();
+            body["output"] = output;
+            let context = format!("{field} = {probe:e}");
+            let bytes = body.to_string().into_bytes();
+            match ImpactRequest::from_json_slice(&bytes, &limits) {
+                Ok(request) => check_solve(&request, &context, &mut tally),
+                Err(head_impact::model::RequestError::Invalid(errors)) => {
+                    assert!(
+                        errors.iter().all(|e| e.field == field),
+                        "{context}: {errors:?}"
+                    );
+                    tally.rejected += 1;
+                }
+                Err(other) => panic!("{context}: {other}"),
+            }
+        }
+    }
+    eprintln!(
+        "head mass and output probes: {} rejected, {} solved, {} refused",
+        tally.rejected, tally.solved, tally.refused
+    );
+    assert!(tally.rejected > 0 && tally.solved > 0);
+}
