@@ -146,7 +146,11 @@ fn ulp_step(x: f64, direction: f64) -> f64 {
         return direction * f64::from_bits(1);
     }
     let away = (x > 0.0) == (direction > 0.0);
-    f64::from_bits(if away { x.to_bits() + 1 } else { x.to_bits() - 1 })
+    f64::from_bits(if away {
+        x.to_bits() + 1
+    } else {
+        x.to_bits() - 1
+    })
 }
 
 struct Rng(u64);

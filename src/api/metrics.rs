@@ -77,6 +77,18 @@ pub struct CacheGauges {
     pub capacity_bytes: u64,
 }
 
+/// Load figures read at scrape time: what is in flight now.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LoadGauges {
+    /// POST requests being handled, counted against server.max_in_flight.
+    pub requests_in_flight: u64,
+    /// Solver permits held (solves, severity evaluations, batch chunks running or waiting to
+    /// finish on the blocking pool).
+    pub solver_permits_in_use: u64,
+    /// Tasks alive on the async runtime (connections, requests, the server itself).
+    pub runtime_tasks_alive: u64,
+}
+
 impl Metrics {
     /// Records one answered request.
     pub fn observe_request(&self, route: &str, method: &str, status: u16, elapsed: Duration) {
@@ -132,7 +144,7 @@ impl Metrics {
     }
 
     /// The text exposition.
-    pub fn render(&self, cache: CacheGauges) -> String {
+    pub fn render(&self, cache: CacheGauges, now: LoadGauges) -> String {
         let mut out = String::with_capacity(8192);
         let requests = self
             .requests
@@ -208,6 +220,24 @@ impl Metrics {
             "Memory budget of the response cache.",
             cache.capacity_bytes,
         );
+        gauge(
+            &mut out,
+            "head_impact_requests_in_flight",
+            "POST requests being handled now (limit server.max_in_flight).",
+            now.requests_in_flight,
+        );
+        gauge(
+            &mut out,
+            "head_impact_solver_permits_in_use",
+            "Solver permits held now (limit solver.max_concurrent).",
+            now.solver_permits_in_use,
+        );
+        gauge(
+            &mut out,
+            "head_impact_runtime_tasks_alive",
+            "Tasks alive on the async runtime now (connections and requests included).",
+            now.runtime_tasks_alive,
+        );
         counter(
             &mut out,
             "head_impact_solver_runs_total",
@@ -266,7 +296,7 @@ mod tests {
         let m = Metrics::default();
         m.observe_request("/health", "GET", 200, Duration::from_micros(20));
         m.observe_request("/health", "GET", 200, Duration::from_secs(20));
-        let text = m.render(CacheGauges::default());
+        let text = m.render(CacheGauges::default(), LoadGauges::default());
         assert!(text.contains(
             "head_impact_http_requests_total{route=\"/health\",method=\"GET\",status=\"200\"} 2"
         ));

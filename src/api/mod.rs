@@ -51,6 +51,8 @@ struct Inner {
     body_limit: usize,
     request_timeout: Duration,
     in_flight: Arc<Semaphore>,
+    /// The number of in-flight permits.
+    max_in_flight: usize,
     solver_permits: Arc<Semaphore>,
     /// The number of solver permits.
     solver_concurrency: usize,
@@ -79,6 +81,7 @@ impl AppState {
                 body_limit: settings.server.body_limit_bytes,
                 request_timeout: settings.request_timeout(),
                 in_flight: Arc::new(Semaphore::new(settings.server.max_in_flight)),
+                max_in_flight: settings.server.max_in_flight,
                 solver_permits: Arc::new(Semaphore::new(settings.solver_concurrency())),
                 solver_concurrency: settings.solver_concurrency(),
                 max_batch: settings.limits.max_batch,
@@ -95,6 +98,20 @@ impl AppState {
     /// The metrics of this state.
     pub fn metrics(&self) -> &Metrics {
         &self.inner.metrics
+    }
+
+    /// What is in flight now.
+    fn load_gauges(&self) -> metrics::LoadGauges {
+        let held = |limit: usize, semaphore: &Semaphore| {
+            limit.saturating_sub(semaphore.available_permits()) as u64
+        };
+        metrics::LoadGauges {
+            requests_in_flight: held(self.inner.max_in_flight, &self.inner.in_flight),
+            solver_permits_in_use: held(self.inner.solver_concurrency, &self.inner.solver_permits),
+            runtime_tasks_alive: tokio::runtime::Handle::current()
+                .metrics()
+                .num_alive_tasks() as u64,
+        }
     }
 }
 
@@ -476,7 +493,10 @@ mod tests {
         let result = routes::solve_blocking(&state, || panic!("solver bug")).await;
         let error = result.unwrap_err();
         assert!(error.0.contains("solver bug"), "{error}");
-        let text = state.metrics().render(metrics::CacheGauges::default());
+        let text = state.metrics().render(
+            metrics::CacheGauges::default(),
+            metrics::LoadGauges::default(),
+        );
         assert!(text.contains("head_impact_solver_failures_total 1"));
         // The permit came back: another solve can run at once.
         assert_eq!(

@@ -12,6 +12,7 @@ mod locus;
 mod metrics;
 mod openapi;
 mod operations;
+mod overload;
 mod roots;
 mod severity;
 mod shutdown;

@@ -1,0 +1,188 @@
+//! Overload and departing clients: liveness is not shed, excess is answered 503 at once, and
+//! nothing stays in flight once the clients are gone.
+
+use crate::helpers::{assert_problem, edited_case, spawn_app_with, TestApp};
+use serde_json::json;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::io::AsyncWriteExt;
+
+/// The largest request the limits allow: `limits.max_samples` samples. `variant` makes each
+/// body a distinct parameter set, so every request is a cache miss and a full solve.
+fn largest_request(variant: usize, max_samples: usize) -> String {
+    edited_case(|r| {
+        r["impactor"]["velocity"] = json!(3.0 + variant as f64 * 1e-6);
+        r["output"] = json!({ "samples": max_samples });
+    })
+}
+
+#[derive(Default)]
+struct Outcomes {
+    solved: AtomicUsize,
+    shed: AtomicUsize,
+    other: AtomicUsize,
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn health_answers_while_impact_is_saturated_with_the_largest_requests() {
+    const IN_FLIGHT: usize = 6;
+    let app = Arc::new(
+        spawn_app_with(|s| {
+            s.server.max_in_flight = IN_FLIGHT;
+            s.solver.max_concurrent = 1;
+        })
+        .await,
+    );
+    let max_samples = crate::helpers::test_settings().limits.max_samples;
+    let stop = Arc::new(AtomicBool::new(false));
+    let outcomes = Arc::new(Outcomes::default());
+    let variant = Arc::new(AtomicUsize::new(0));
+    let mut load = Vec::new();
+    // Four times as many clients as the server admits, each sending back to back.
+    for _ in 0..4 * IN_FLIGHT {
+        let (app, stop, outcomes, variant) =
+            (app.clone(), stop.clone(), outcomes.clone(), variant.clone());
+        load.push(tokio::spawn(async move {
+            while !stop.load(Ordering::Relaxed) {
+                let n = variant.fetch_add(1, Ordering::Relaxed);
+                let response = app.post_impact(largest_request(n, max_samples)).await;
+                match response.status().as_u16() {
+                    200 => {
+                        let _ = response.bytes().await.unwrap();
+                        outcomes.solved.fetch_add(1, Ordering::Relaxed);
+                    }
+                    503 => {
+                        assert_eq!(response.headers()["retry-after"], "1");
+                        assert_problem(response, 503).await;
+                        outcomes.shed.fetch_add(1, Ordering::Relaxed);
+                        tokio::time::sleep(Duration::from_millis(20)).await;
+                    }
+                    _ => {
+                        outcomes.other.fetch_add(1, Ordering::Relaxed);
+                    }
+                }
+            }
+        }));
+    }
+    // Wait until the server is full, then probe liveness while it stays full.
+    let full = Instant::now();
+    while app.metric("head_impact_requests_in_flight").await < IN_FLIGHT as f64 {
+        assert!(full.elapsed() < Duration::from_secs(20), "never saturated");
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    let mut latencies = Vec::new();
+    let mut saturated_probes = 0;
+    for _ in 0..40 {
+        let started = Instant::now();
+        let response = app.get("/health").await;
+        latencies.push(started.elapsed());
+        assert_eq!(response.status(), 200);
+        let in_flight = app.metric("head_impact_requests_in_flight").await;
+        if in_flight >= (IN_FLIGHT - 1) as f64 {
+            saturated_probes += 1;
+        }
+        tokio::time::sleep(Duration::from_millis(25)).await;
+    }
+    stop.store(true, Ordering::Relaxed);
+    for task in load {
+        task.await.unwrap();
+    }
+    latencies.sort();
+    let (median, worst) = (
+        latencies[latencies.len() / 2],
+        latencies[latencies.len() - 1],
+    );
+    eprintln!(
+        "health under saturation: median {median:?}, worst {worst:?}; {} solved, {} shed, \
+         {saturated_probes}/40 probes while full",
+        outcomes.solved.load(Ordering::Relaxed),
+        outcomes.shed.load(Ordering::Relaxed),
+    );
+    assert_eq!(
+        outcomes.other.load(Ordering::Relaxed),
+        0,
+        "only 200 and 503"
+    );
+    assert!(
+        outcomes.shed.load(Ordering::Relaxed) > 0,
+        "the excess is shed"
+    );
+    assert!(
+        outcomes.solved.load(Ordering::Relaxed) > 0,
+        "the admitted are solved"
+    );
+    assert!(
+        saturated_probes >= 30,
+        "{saturated_probes} of 40 probes while full"
+    );
+    // A liveness probe's bound (a Kubernetes default timeout is 1 s), not a speed figure.
+    assert!(worst < Duration::from_secs(1), "worst /health {worst:?}");
+    settle(&app).await;
+}
+
+/// Waits until nothing is in flight and the runtime is back to `baseline` tasks, or fails.
+async fn settle(app: &TestApp) {
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        let requests = app.metric("head_impact_requests_in_flight").await;
+        let permits = app.metric("head_impact_solver_permits_in_use").await;
+        if requests == 0.0 && permits == 0.0 {
+            return;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "still in flight: {requests} requests, {permits} solver permits"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn clients_that_disconnect_mid_request_leave_nothing_behind() {
+    let app = spawn_app_with(|s| s.solver.max_concurrent = 1).await;
+    // Warm up: the connection pool of the metrics client and the server's own tasks.
+    let _ = app.metric("head_impact_runtime_tasks_alive").await;
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    let baseline = app.metric("head_impact_runtime_tasks_alive").await;
+    let max_samples = crate::helpers::test_settings().limits.max_samples;
+    for round in 0..20 {
+        let body = largest_request(1000 + round, max_samples);
+        let head = format!(
+            "POST /impact HTTP/1.1\r\nhost: x\r\ncontent-type: application/json\r\n\
+             content-length: {}\r\n\r\n",
+            body.len()
+        );
+        // Half the rounds leave during the body, half once it is sent (mid-solve).
+        let sent = if round % 2 == 0 {
+            &body.as_bytes()[..body.len() / 2]
+        } else {
+            body.as_bytes()
+        };
+        let mut stream = app.raw(&head, sent).await;
+        if round % 2 == 1 {
+            tokio::time::sleep(Duration::from_millis(2)).await;
+        }
+        stream.shutdown().await.unwrap();
+        drop(stream);
+    }
+    settle(&app).await;
+    // The rounds that sent their whole body started solves; those ran to their end.
+    let solves = app.metric("head_impact_solver_runs_total").await;
+    assert!(solves >= 1.0, "{solves} solves started");
+    // The connection tasks end too: the runtime returns to its task count before the rounds.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        let alive = app.metric("head_impact_runtime_tasks_alive").await;
+        if alive <= baseline {
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "{alive} tasks alive, {baseline} before"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    // And the server still answers.
+    assert_eq!(app.get("/health").await.status(), 200);
+}
