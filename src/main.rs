@@ -92,21 +92,27 @@ fn serve(settings: &Settings) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let result = runtime.block_on(async {
-        let app = Application::build(settings)
-            .await
-            .map_err(|e| anyhow::anyhow!("cannot listen on {}: {e}", settings.server.bind))?;
-        app.run_until_stopped().await?;
-        anyhow::Ok(())
-    });
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            tracing::error!(error = %e, "server failed");
-            eprintln!("head-impact: {e}");
-            ExitCode::FAILURE
+    runtime.block_on(async {
+        // A start-up failure (port in use, no permission) is one line on stderr, nothing more.
+        let app = match Application::build(settings).await {
+            Ok(app) => app,
+            Err(e) => {
+                eprintln!(
+                    "head-impact: cannot listen on {}: {e}",
+                    settings.server.bind
+                );
+                return ExitCode::FAILURE;
+            }
+        };
+        match app.run_until_stopped().await {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                tracing::error!(error = %e, "server failed");
+                eprintln!("head-impact: server failed: {e}");
+                ExitCode::FAILURE
+            }
         }
-    }
+    })
 }
 
 fn solve(settings: &Settings, file: &Path) -> ExitCode {

@@ -70,7 +70,29 @@ type Case<'a> = (&'a [&'a str], &'a [(&'a str, &'a str)], &'a str);
 #[test]
 fn bad_configuration_is_one_line_and_a_failure_exit() {
     let missing = std::env::temp_dir().join("head-impact-no-such-config.toml");
-    let cases: [Case; 4] = [
+    let file = |name: &str, text: &str| {
+        let path =
+            std::env::temp_dir().join(format!("head-impact-{}-{name}.toml", std::process::id()));
+        std::fs::write(&path, text).unwrap();
+        path.to_str().unwrap().to_owned()
+    };
+    let malformed = file("malformed", "[server\nbind = 1\n");
+    let unknown_key = file("unknown-key", "[server]\nbnd = \"127.0.0.1:1\"\n");
+    let unknown_section = file("unknown-section", "[sever]\nbind = \"127.0.0.1:1\"\n");
+    let wrong_type = file("wrong-type", "[cache]\nmax_bytes = \"lots\"\n");
+    let cases: [Case; 8] = [
+        (&["serve", "--config", &malformed], &[], "line 1"),
+        (
+            &["serve", "--config", &unknown_key],
+            &[],
+            "unknown key server.bnd",
+        ),
+        (
+            &["--config", &unknown_section],
+            &[],
+            "unknown section [sever]",
+        ),
+        (&["serve", "--config", &wrong_type], &[], "cache.max_bytes"),
         (
             &["serve"],
             &[("HEAD_IMPACT_SERVER__BND", "x")],
@@ -100,6 +122,21 @@ fn bad_configuration_is_one_line_and_a_failure_exit() {
         assert!(stderr.contains(needle), "{stderr}");
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
+}
+
+#[test]
+fn a_port_in_use_is_one_line_and_a_failure_exit() {
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let bind = taken.local_addr().unwrap().to_string();
+    let out = run(&["serve"], b"", &[("HEAD_IMPACT_SERVER__BIND", &bind)]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains(&format!("cannot listen on {bind}")),
+        "{stderr}"
+    );
+    assert!(stderr.contains("in use"), "{stderr}");
 }
 
 fn free_port() -> u16 {

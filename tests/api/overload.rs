@@ -141,10 +141,29 @@ async fn settle(app: &TestApp) {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn clients_that_disconnect_mid_request_leave_nothing_behind() {
     let app = spawn_app_with(|s| s.solver.max_concurrent = 1).await;
-    // Warm up: the connection pool of the metrics client and the server's own tasks.
-    let _ = app.metric("head_impact_runtime_tasks_alive").await;
-    tokio::time::sleep(Duration::from_millis(100)).await;
-    let baseline = app.metric("head_impact_runtime_tasks_alive").await;
+    // The test's client runs on the same runtime: scrape on a connection of its own, closed
+    // after each answer, so that pooled client connections do not count.
+    let scraper = reqwest::Client::builder()
+        .pool_max_idle_per_host(0)
+        .build()
+        .unwrap();
+    let scrape = |series: &'static str| {
+        let scraper = scraper.clone();
+        let url = format!("{}/metrics", app.address);
+        async move {
+            let text = scraper
+                .get(url)
+                .header("connection", "close")
+                .send()
+                .await
+                .unwrap()
+                .text()
+                .await
+                .unwrap();
+            crate::helpers::metric_in(&text, series)
+        }
+    };
+    let baseline = scrape("head_impact_runtime_tasks_alive").await;
     let max_samples = crate::helpers::test_settings().limits.max_samples;
     for round in 0..20 {
         let body = largest_request(1000 + round, max_samples);
@@ -166,23 +185,26 @@ async fn clients_that_disconnect_mid_request_leave_nothing_behind() {
         stream.shutdown().await.unwrap();
         drop(stream);
     }
-    settle(&app).await;
-    // The rounds that sent their whole body started solves; those ran to their end.
-    let solves = app.metric("head_impact_solver_runs_total").await;
-    assert!(solves >= 1.0, "{solves} solves started");
-    // The connection tasks end too: the runtime returns to its task count before the rounds.
+    // Nothing in flight, no solver permit held, and the connection tasks gone: the runtime is
+    // back to its task count before the rounds.
     let deadline = Instant::now() + Duration::from_secs(20);
     loop {
-        let alive = app.metric("head_impact_runtime_tasks_alive").await;
-        if alive <= baseline {
+        let requests = scrape("head_impact_requests_in_flight").await;
+        let permits = scrape("head_impact_solver_permits_in_use").await;
+        let alive = scrape("head_impact_runtime_tasks_alive").await;
+        if requests == 0.0 && permits == 0.0 && alive <= baseline {
             break;
         }
         assert!(
             Instant::now() < deadline,
-            "{alive} tasks alive, {baseline} before"
+            "{requests} requests and {permits} permits in flight, {alive} tasks alive \
+             ({baseline} before)"
         );
         tokio::time::sleep(Duration::from_millis(20)).await;
     }
+    // The rounds that sent their whole body started solves; those ran to their end.
+    let solves = scrape("head_impact_solver_runs_total").await;
+    assert!(solves >= 1.0, "{solves} solves started");
     // And the server still answers.
     assert_eq!(app.get("/health").await.status(), 200);
 }
