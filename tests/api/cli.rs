@@ -1,5 +1,5 @@
 //! The binary: `solve` prints the bytes POST /impact answers; bad configuration exits cleanly;
-//! SIGTERM stops the server gracefully.
+//! a port in use is one line; SIGTERM stops the server gracefully, under load too.
 
 use crate::helpers::{case_body, spawn_app};
 use std::io::Write;
@@ -191,4 +191,147 @@ fn the_binary_serves_until_sigterm() {
     assert!(logs.contains("SIGTERM received"), "{logs}");
     let probe = run(&["health-check", "--addr", &bind], b"", &[]);
     assert_eq!(probe.status.code(), Some(1));
+}
+
+/// Starts the binary on a free port with JSON logs on a pipe; returns it and its address once
+/// it answers health checks.
+fn start_binary() -> (std::process::Child, String) {
+    let bind = format!("127.0.0.1:{}", free_port());
+    let server = Command::new(BIN)
+        .env("HEAD_IMPACT_SERVER__BIND", &bind)
+        .env("HEAD_IMPACT_LOG__FORMAT", "json")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while !run(&["health-check", "--addr", &bind], b"", &[])
+        .status
+        .success()
+    {
+        assert!(started.elapsed() < Duration::from_secs(10), "never healthy");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    (server, bind)
+}
+
+#[derive(Default, Debug)]
+struct LoadTally {
+    /// 200 answers read to their end and parsed.
+    whole: usize,
+    /// Answers whose head arrived but whose body did not (the failure this test is about).
+    cut_off: usize,
+    /// Requests the server never took (refused or closed connections once it stopped).
+    not_taken: usize,
+}
+
+#[test]
+fn sigterm_under_load_completes_every_accepted_request_and_exits_0() {
+    let (mut server, bind) = start_binary();
+    // Drain the log as it is written: a full pipe would block the server's logging.
+    let mut stderr = server.stderr.take().unwrap();
+    let log_reader = std::thread::spawn(move || {
+        let mut logs = String::new();
+        std::io::Read::read_to_string(&mut stderr, &mut logs).unwrap();
+        logs
+    });
+    let url = format!("http://{bind}/impact");
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let tally = std::sync::Arc::new(std::sync::Mutex::new(LoadTally::default()));
+    let clients: Vec<_> = (0..16)
+        .map(|client| {
+            let (url, tally) = (url.clone(), tally.clone());
+            runtime.spawn(async move {
+                let http = reqwest::Client::new();
+                for n in 0.. {
+                    // Distinct bodies of 4096 samples: each a solve of some milliseconds.
+                    let body = crate::helpers::edited_case(|r| {
+                        r["impactor"]["velocity"] =
+                            serde_json::json!(3.0 + (client * 100_000 + n) as f64 * 1e-7);
+                        r["output"] = serde_json::json!({"samples": 4096});
+                    });
+                    let sent = http
+                        .post(&url)
+                        .header("content-type", "application/json")
+                        .body(body)
+                        .send()
+                        .await;
+                    let Ok(response) = sent else {
+                        let mut t = tally.lock().unwrap();
+                        t.not_taken += 1;
+                        if t.not_taken > 200 {
+                            return;
+                        }
+                        continue;
+                    };
+                    let status = response.status();
+                    let whole = match response.bytes().await {
+                        Ok(bytes) => {
+                            serde_json::from_slice::<serde_json::Value>(&bytes).is_ok_and(|v| {
+                                v["history"]["force"]
+                                    .as_array()
+                                    .is_some_and(|f| f.len() == 4096)
+                            })
+                        }
+                        Err(_) => false,
+                    };
+                    let mut t = tally.lock().unwrap();
+                    if status == 200 && whole {
+                        t.whole += 1;
+                    } else {
+                        t.cut_off += 1;
+                    }
+                }
+            })
+        })
+        .collect();
+    std::thread::sleep(Duration::from_millis(700));
+    let killed = Command::new("kill")
+        .args(["-TERM", &server.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let deadline = Instant::now() + Duration::from_secs(15);
+    let status = loop {
+        if let Some(status) = server.try_wait().unwrap() {
+            break status;
+        }
+        assert!(Instant::now() < deadline, "no exit within 15 s of SIGTERM");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    for client in clients {
+        runtime.block_on(client).unwrap();
+    }
+    assert!(status.success(), "exit status {status}");
+    let logs = log_reader.join().unwrap();
+    let lines: Vec<serde_json::Value> = logs
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let signal = lines
+        .iter()
+        .position(|l| l["message"] == "SIGTERM received, finishing requests in flight")
+        .expect("the signal is logged");
+    let answered = |l: &serde_json::Value| {
+        l["message"] == "finished processing request" && l["span"]["uri"] == "/impact"
+    };
+    let answered_total = lines.iter().filter(|l| answered(l)).count();
+    let answered_after_signal = lines[signal..].iter().filter(|l| answered(l)).count();
+    let tally = tally.lock().unwrap();
+    eprintln!(
+        "{tally:?}; the server answered {answered_total}, {answered_after_signal} after SIGTERM"
+    );
+    assert_eq!(tally.cut_off, 0, "{tally:?}");
+    assert!(tally.whole > 0);
+    // Every answer the server started, the clients received whole.
+    assert_eq!(tally.whole, answered_total, "{tally:?}");
+    assert!(
+        answered_after_signal > 0,
+        "no request was in flight at SIGTERM; the test proved nothing"
+    );
+    assert!(lines.last().unwrap()["message"] == "stopped", "{logs}");
 }
