@@ -35,7 +35,15 @@ pub struct ResponseCache {
 /// Bodies up to this size are remembered by their bytes.
 pub const REMEMBERED_BODY_BYTES: usize = 16 * 1024;
 
-/// Approximate bytes one entry holds: the body (or refusal text), the key and bookkeeping.
+/// Bookkeeping of one entry beyond its key and body: moka's entry, deque nodes and hash table
+/// slot, and the Arcs around them.
+const ENTRY_BOOKKEEPING_BYTES: usize = 512;
+
+/// What one entry costs the process, not just the bytes it holds: the body (or refusal text)
+/// and the key, times 3/2 for the heap the allocator cannot give back while entries are
+/// evicted and replaced, plus bookkeeping. Measured with `scripts/soak.sh`: under eviction glibc's resident set settled at about 1.45 x the
+/// bytes held (jemalloc and mimalloc did no better), so weighing by length alone let the
+/// process grow to 1.5 x `cache.max_bytes`.
 fn weight(key: &ImpactRequest, value: &Answer) -> u32 {
     let key_bytes = std::mem::size_of::<ImpactRequest>()
         + match key.output() {
@@ -46,7 +54,8 @@ fn weight(key: &ImpactRequest, value: &Answer) -> u32 {
         Answer::Solved(body) => body.len(),
         Answer::Refused(text) => text.len(),
     };
-    u32::try_from(key_bytes + value_bytes + 128).unwrap_or(u32::MAX)
+    let held = key_bytes + value_bytes;
+    u32::try_from(held + held / 2 + ENTRY_BOOKKEEPING_BYTES).unwrap_or(u32::MAX)
 }
 
 impl ResponseCache {
@@ -85,7 +94,11 @@ impl ResponseCache {
     /// Remembers that `body` parses into `request` (small bodies only).
     pub async fn remember(&self, body: Bytes, request: Arc<ImpactRequest>) {
         if body.len() <= REMEMBERED_BODY_BYTES {
-            self.bodies.insert(body, request).await;
+            // A copy: the body may be a slice of the connection's read buffer, which it would
+            // keep alive whole.
+            self.bodies
+                .insert(Bytes::copy_from_slice(&body), request)
+                .await;
         }
     }
 

@@ -212,7 +212,12 @@ pub(crate) fn answer_of(
 ) -> Result<Answer, InternalError> {
     match result {
         Ok(response) => serde_json::to_vec(&response)
-            .map(|body| Answer::Solved(body.into()))
+            .map(|mut body| {
+                // The cache weighs bodies by length: a Vec's spare capacity (up to half of it
+                // after doubling) would be memory it does not count.
+                body.shrink_to_fit();
+                Answer::Solved(body.into())
+            })
             .map_err(|e| InternalError(format!("cannot serialize the answer: {e}"))),
         Err(refusal) => Ok(Answer::Refused(refusal.to_string().into())),
     }
