@@ -162,3 +162,22 @@ async fn long_strings_and_names_are_not_echoed() {
     let body = case_body(0).replacen("0.08", &format!("8{}", "0".repeat(400)), 1);
     assert_problem(app.post_impact(body).await, 400).await;
 }
+
+#[tokio::test]
+async fn oversized_or_too_many_headers_are_431_and_the_server_stays_up() {
+    let app = spawn_app().await;
+    let body = case_body(0);
+    let long = format!("x-padding: {}\r\n", "a".repeat(512 * 1024));
+    let many: String = (0..200).map(|i| format!("x-h{i}: {i}\r\n")).collect();
+    for headers in [long, many] {
+        let head = format!(
+            "POST /impact HTTP/1.1\r\nhost: x\r\ncontent-type: application/json\r\n{headers}\
+             content-length: {}\r\nconnection: close\r\n\r\n",
+            body.len()
+        );
+        let mut stream = app.raw(&head, body.as_bytes()).await;
+        let (status, _, _) = crate::helpers::read_response(&mut stream).await;
+        assert_eq!(status, 431);
+    }
+    assert_eq!(app.post_impact(body).await.status(), 200);
+}
