@@ -10,6 +10,7 @@
 pub mod api;
 pub mod config;
 pub mod model;
+pub mod plot;
 pub mod severity;
 pub mod solver;
 

@@ -22,6 +22,7 @@ use super::routes::{
     answer_of, json_answer, json_body, panic_message, parse_off_the_workers, with_cache_status,
 };
 use super::AppState;
+use super::{negotiate, represent};
 use crate::model::response::History;
 use crate::model::{ImpactRequest, Limits, SweepRequest};
 use axum::body::{Body, HttpBody};
@@ -660,15 +661,21 @@ fn sweep_answer(
         description = "A base /impact request, the swept field and its values (a list or a range)."
     ),
     responses(
-        (status = 200, description = "One entry per value, in order: `result` (the summary figures, and the history if asked) or `problem` (why that point has no answer).",
-            body = SweepResponse, content_type = "application/json",
+        (status = 200, description = "As chosen by `Accept` (`application/json` when absent, `*/*` or tied). `application/json`: one entry per value, in order: `result` (the summary figures, and the history if asked) or `problem` (why that point has no answer). `image/svg+xml`: the force history of every point, one curve per value, the legend naming the field and each value with its unit (the paper's Fig. 7 style); points without an answer are listed as such.",
+            content(
+                (SweepResponse = "application/json"),
+                (String = "image/svg+xml", example = json!("<svg width=\"800\" height=\"500\" viewBox=\"0 0 1600 1000\" xmlns=\"http://www.w3.org/2000/svg\">...</svg>"))
+            ),
             headers(
+                ("Vary" = String, description = "`accept` (and `accept-encoding`): the representation depends on `Accept`."),
                 ("Cache-Status" = String, description = "`head-impact; hit` when every valid point was served from the cache, `head-impact; fwd=miss` otherwise. Per-point hits and misses are counted in head_impact_cache_hits_total / _misses_total."),
                 ("x-request-id" = String, description = "The request's id (the client's, or a new UUID).")
             )),
         (status = 400, description = "The body is not valid JSON (`malformed-json`), or could not be read (`unreadable-body`).",
             body = Problem, content_type = "application/problem+json"),
         (status = 405, description = "Only POST is allowed on this path (`method-not-allowed`).",
+            body = Problem, content_type = "application/problem+json"),
+        (status = 406, description = "`Accept` allows none of the media types of the 200 answer (`not-acceptable`); the detail lists them.",
             body = Problem, content_type = "application/problem+json"),
         (status = 408, description = "The sweep did not complete within server.request_timeout_ms (`timeout`).",
             body = Problem, content_type = "application/problem+json"),
@@ -686,20 +693,32 @@ fn sweep_answer(
     )
 )]
 pub async fn sweep(State(state): State<AppState>, request: Request) -> Response {
-    match sweep_body(&state, request).await {
-        Ok((body, hit)) => json_response(body, hit),
+    let response = match negotiate::choose(request.headers(), negotiate::PLOTTED) {
+        Ok(media) => match sweep_body(&state, request, media).await {
+            Ok((body, hit)) => with_cache_status(represent::answer_in(media, body), hit),
+            Err(problem) => problem.into_response(),
+        },
         Err(problem) => problem.into_response(),
-    }
+    };
+    negotiate::vary_on_accept(response)
 }
 
-async fn sweep_body(state: &AppState, request: Request) -> Result<(Vec<u8>, bool), Problem> {
+/// The sweep's answer in `media` (JSON, or the SVG plot of every point's history) and whether
+/// every valid point was a cache hit.
+async fn sweep_body(
+    state: &AppState,
+    request: Request,
+    media: &'static str,
+) -> Result<(Bytes, bool), Problem> {
     let bytes = json_body(state, request).await?;
     let (limits, max_points) = (state.inner.limits, state.inner.max_sweep_points);
     let sweep = parse_off_the_workers(bytes, move |b| {
         SweepRequest::from_json_slice(b, &limits, max_points).map_err(Problem::from)
     })
     .await?;
-    let (parameter, history) = (sweep.parameter(), sweep.history());
+    // The plot draws the histories, which every cached /impact body holds anyway.
+    let svg = media == negotiate::SVG;
+    let (parameter, history) = (sweep.parameter(), sweep.history() || svg);
     let (values, jobs): (Vec<f64>, Vec<_>) = sweep
         .into_points()
         .into_iter()
@@ -710,7 +729,10 @@ async fn sweep_body(state: &AppState, request: Request) -> Result<(Vec<u8>, bool
     // Reading back the cached bodies costs microseconds per point: off the async workers.
     let body = tokio::task::spawn_blocking(move || {
         let answer = sweep_answer(parameter, history, &values, &reports)?;
-        serde_json::to_vec(&answer).map_err(|e| {
+        if svg {
+            return represent::sweep_svg(&answer);
+        }
+        serde_json::to_vec(&answer).map(Bytes::from).map_err(|e| {
             tracing::error!(error = %e, "cannot serialize the sweep answer");
             Problem::internal()
         })

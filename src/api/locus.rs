@@ -4,12 +4,13 @@
 
 use super::problem::Problem;
 use super::roots::Frequency;
-use super::routes::{json_answer, json_body, on_solver_pool};
+use super::routes::{encoded_on_solver_pool, json_body};
 use super::AppState;
+use super::{negotiate, represent};
 use crate::model::{FieldError, ImpactRequest, Limits};
 use crate::solver::locus::{self, Dimensionless, Locus, Physical};
 use axum::extract::{Request, State};
-use axum::response::Response;
+use axum::response::{IntoResponse, Response};
 use bytes::Bytes;
 use serde::Serialize;
 use serde_json::Value;
@@ -321,12 +322,19 @@ pub fn root_locus(request: &LocusRequest) -> Result<LocusResponse, crate::SolveE
         description = "Either a scenario (head, impactor, contact; its tau_eps may be left out) with a tau_eps range (s), or the dimensionless equal-body form (b_star, xi, gamma) with a zeta range; both log-spaced."
     ),
     responses(
-        (status = 200, description = "The poles at each value, their branches and the aperiodic intervals.",
-            body = LocusResponse, content_type = "application/json",
-            headers(("x-request-id" = String, description = "The request's id (the client's, or a new UUID)."))),
+        (status = 200, description = "As chosen by `Accept` (`application/json` when absent, `*/*` or tied). `application/json`: the poles at each value, their branches and the aperiodic intervals. `image/svg+xml`: the poles in the complex plane (the paper's Figs. 5-6 style), one line per branch, its start and end marked, poles at values inside an aperiodic interval marked and every interval named in the legend.",
+            content(
+                (LocusResponse = "application/json"),
+                (String = "image/svg+xml", example = json!("<svg width=\"800\" height=\"500\" viewBox=\"0 0 1600 1000\" xmlns=\"http://www.w3.org/2000/svg\">...</svg>"))
+            ),
+            headers(
+                ("Vary" = String, description = "`accept` (and `accept-encoding`): the representation depends on `Accept`."),
+                ("x-request-id" = String, description = "The request's id (the client's, or a new UUID)."))),
         (status = 400, description = "The body is not valid JSON (`malformed-json`), or could not be read (`unreadable-body`).",
             body = Problem, content_type = "application/problem+json"),
         (status = 405, description = "Only POST is allowed on this path (`method-not-allowed`).",
+            body = Problem, content_type = "application/problem+json"),
+        (status = 406, description = "`Accept` allows none of the media types of the 200 answer (`not-acceptable`); the detail lists them.",
             body = Problem, content_type = "application/problem+json"),
         (status = 408, description = "The request did not complete within server.request_timeout_ms (`timeout`).",
             body = Problem, content_type = "application/problem+json"),
@@ -343,16 +351,30 @@ pub fn root_locus(request: &LocusRequest) -> Result<LocusResponse, crate::SolveE
     )
 )]
 pub async fn handler(State(state): State<AppState>, request: Request) -> Response {
-    json_answer(answer(&state, request).await)
+    let response = match negotiate::choose(request.headers(), negotiate::PLOTTED) {
+        Ok(media) => match answer(&state, request, media).await {
+            Ok(body) => represent::answer_in(media, body),
+            Err(problem) => problem.into_response(),
+        },
+        Err(problem) => problem.into_response(),
+    };
+    negotiate::vary_on_accept(response)
 }
 
-/// Parses the body, then does the work on the blocking pool under the solver concurrency
-/// limit.
-async fn answer(state: &AppState, request: Request) -> Result<Bytes, Problem> {
+/// Parses the body, then does the work (and draws the plot if asked for `image/svg+xml`) on
+/// the blocking pool under the solver concurrency limit.
+async fn answer(state: &AppState, request: Request, media: &'static str) -> Result<Bytes, Problem> {
     let bytes = json_body(state, request).await?;
     let request = parse(&bytes, &state.inner.limits, state.inner.max_sweep_points)?;
-    on_solver_pool(state, "root-locus", move || {
-        root_locus(&request).map_err(Problem::from)
+    encoded_on_solver_pool(state, "root-locus", move || {
+        let locus = root_locus(&request).map_err(Problem::from)?;
+        if media == negotiate::SVG {
+            return represent::locus_svg(&locus);
+        }
+        serde_json::to_vec(&locus).map(Bytes::from).map_err(|e| {
+            tracing::error!(error = %e, "cannot serialize the locus");
+            Problem::internal()
+        })
     })
     .await
 }

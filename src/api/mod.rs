@@ -1,5 +1,6 @@
 //! The HTTP service: `POST /impact`, `POST /impact/batch`, `POST /impact/sweep`,
-//! `POST /severity`, `GET /health`, `GET /metrics`, `GET /openapi.json`, `GET /docs`.
+//! `POST /severity`, `POST /roots`, `POST /root-locus`, `GET /` (the page), `GET /health`,
+//! `GET /metrics`, `GET /openapi.json`, `GET /docs`.
 //!
 //! [`app`] builds the router from an [`AppState`]; [`Application`] binds it to a socket and
 //! serves it until a shutdown signal, letting requests in flight finish.
@@ -8,8 +9,11 @@ pub mod batch;
 pub mod cache;
 pub mod locus;
 pub mod metrics;
+pub mod negotiate;
 pub mod openapi;
+pub mod page;
 pub mod problem;
+pub mod represent;
 pub mod roots;
 pub mod routes;
 pub mod schema;
@@ -153,6 +157,7 @@ pub fn app(state: AppState) -> Router {
                 guard_severity,
             )),
         )
+        .route("/", get(page::page))
         .route("/health", get(routes::health))
         .route("/metrics", get(routes::metrics))
         .route("/openapi.json", get(routes::openapi))

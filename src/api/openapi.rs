@@ -31,12 +31,19 @@ solves one scenario for many values of one of its fields. Both share the respons
 of any acceleration pulse; `POST /impact` adds them for the model's own contact pulse. \
 `POST /roots` lists the zeros of the characteristic function f_hat (the poles of the \
 transformed force, with residues), how they were counted, and their limits for tau_eps -> 0 \
-and infinity. The \
+and infinity. `POST /root-locus` follows the poles as tau_eps (or the \
+dimensionless zeta) varies.\n\n\
+The \
 model covers the shock-interaction stage only (microseconds for skull-like stiffnesses), so \
 HIC of that pulse describes that stage, not the whole head motion.\n\n\
+`Accept: image/svg+xml` on `POST /impact`, `/impact/sweep` and `/root-locus` answers an SVG \
+plot of the same answer (force history; one curve per swept value; poles in the complex plane), \
+and `Accept: text/csv` on `POST /impact` the force history as CSV; these are alternative media \
+types of the 200 answer of the same operations (`Vary: accept`). `GET /` is a page that drives \
+the API from a browser.\n\n\
 Every error is an RFC 9457 problem (`application/problem+json`, schema `Problem`) with \
 `type`, `title`, `status`, `detail` and `errors` (the violated fields): 400 malformed JSON, \
-405 wrong method, 408 timeout, 413 body too large, 415 wrong or missing Content-Type, \
+405 wrong method, 406 no acceptable media type, 408 timeout, 413 body too large, 415 wrong or missing Content-Type, \
 422 invalid request or solver refusal, 500 internal error, 503 overloaded. Any path not \
 listed here answers 404 with a `not-found` problem.",
     ),
@@ -49,7 +56,8 @@ listed here answers 404 with a `not-found` problem.",
         routes::severity,
         routes::health,
         routes::metrics,
-        routes::openapi
+        routes::openapi,
+        super::page::page
     ),
     components(schemas(
         schema::ImpactRequest,
@@ -100,6 +108,7 @@ listed here answers 404 with a `not-found` problem.",
         (name = "impact", description = "The computation."),
         (name = "severity", description = "Head injury criteria of any acceleration pulse."),
         (name = "operations", description = "Liveness, metrics and this document."),
+        (name = "page", description = "A page to explore the model in a browser."),
     )
 )]
 struct ApiDoc;

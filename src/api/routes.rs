@@ -1,7 +1,9 @@
 //! The endpoints.
 
 use super::cache::{Answer, InternalError};
+use super::negotiate::{self, vary_on_accept};
 use super::problem::Problem;
+use super::represent;
 use super::schema::Health;
 use super::AppState;
 use crate::model::response::ImpactResponse;
@@ -40,15 +42,22 @@ const PARSE_INLINE_BYTES: usize = 64 * 1024;
         description = "The impact scenario and output options (SI units)."
     ),
     responses(
-        (status = 200, description = "The contact force history and its summary figures.",
-            body = crate::model::response::ImpactResponse, content_type = "application/json",
+        (status = 200, description = "The contact force history and its summary figures, as chosen by `Accept` (q-values honoured; `application/json` when absent, `*/*` or tied): `application/json`; `image/svg+xml`, the plot of the force history (time in ns/us/ms/s, force in N/kN/MN by magnitude; peak and contact end marked); `text/csv`, the history as `time,force` lines (s, N, the JSON's numbers; RFC 4180: header line, CRLF line ends). The plot and the CSV are drawn from the cached JSON answer.",
+            content(
+                (crate::model::response::ImpactResponse = "application/json"),
+                (String = "image/svg+xml", example = json!("<svg width=\"800\" height=\"500\" viewBox=\"0 0 1600 1000\" xmlns=\"http://www.w3.org/2000/svg\">...</svg>")),
+                (String = "text/csv", example = json!("time,force\r\n0.0,0.0\r\n5.85353020518062e-7,8099.151928216747\r\n"))
+            ),
             headers(
+                ("Vary" = String, description = "`accept` (and `accept-encoding`): the representation depends on `Accept`."),
                 ("Cache-Status" = String, description = "RFC 9211: `head-impact; hit` (served from the cache) or `head-impact; fwd=miss` (computed for this request)."),
                 ("x-request-id" = String, description = "The request's id (the client's, or a new UUID).")
             )),
         (status = 400, description = "The body is not valid JSON (`malformed-json`), or could not be read (`unreadable-body`).",
             body = Problem, content_type = "application/problem+json"),
         (status = 405, description = "Only POST is allowed on this path (`method-not-allowed`); `Allow` lists the methods.",
+            body = Problem, content_type = "application/problem+json"),
+        (status = 406, description = "`Accept` allows none of the media types of the 200 answer (`not-acceptable`); the detail lists them.",
             body = Problem, content_type = "application/problem+json"),
         (status = 408, description = "The request did not complete within server.request_timeout_ms (`timeout`).",
             body = Problem, content_type = "application/problem+json"),
@@ -66,15 +75,22 @@ const PARSE_INLINE_BYTES: usize = 64 * 1024;
     )
 )]
 pub async fn impact(State(state): State<AppState>, request: Request) -> Response {
+    let media = match negotiate::choose(request.headers(), negotiate::IMPACT) {
+        Ok(media) => media,
+        Err(problem) => {
+            return vary_on_accept(with_cache_status(problem.into_response(), false));
+        }
+    };
     let (response, hit) = match answer(&state, request).await {
-        Ok((Answer::Solved(body), hit)) => (json_answer(Ok(body)), hit),
+        // SVG and CSV are drawn from the cached JSON body: a repeat is a hit, not a new solve.
+        Ok((Answer::Solved(body), hit)) => (represent::impact(media, body).await, hit),
         Ok((Answer::Refused(detail), hit)) => (
             Problem::solver_refused(detail.as_ref()).into_response(),
             hit,
         ),
         Err(problem) => (problem.into_response(), false),
     };
-    with_cache_status(response, hit)
+    vary_on_accept(with_cache_status(response, hit))
 }
 
 /// Sets `Cache-Status` on a POST /impact answer.
@@ -332,6 +348,25 @@ where
     T: serde::Serialize,
     F: FnOnce() -> Result<T, Problem> + Send + 'static,
 {
+    encoded_on_solver_pool(state, what, move || {
+        let answer = work()?;
+        serde_json::to_vec(&answer).map(Bytes::from).map_err(|e| {
+            tracing::error!(error = %e, what, "cannot serialize the answer");
+            Problem::internal()
+        })
+    })
+    .await
+}
+
+/// [`on_solver_pool`] for work that encodes its own answer (JSON, SVG, ...).
+pub(crate) async fn encoded_on_solver_pool<F>(
+    state: &AppState,
+    what: &'static str,
+    work: F,
+) -> Result<Bytes, Problem>
+where
+    F: FnOnce() -> Result<Bytes, Problem> + Send + 'static,
+{
     let permit = state
         .inner
         .solver_permits
@@ -344,11 +379,7 @@ where
         })?;
     let job = tokio::task::spawn_blocking(move || {
         let _permit = permit;
-        let answer = work()?;
-        serde_json::to_vec(&answer).map(Bytes::from).map_err(|e| {
-            tracing::error!(error = %e, what, "cannot serialize the answer");
-            Problem::internal()
-        })
+        work()
     });
     job.await.map_err(|e| {
         tracing::error!(error = %e, what, "blocking task failed");
