@@ -216,7 +216,8 @@ async function solve() {
     const { response, text } = await post("/impact", body, "application/json");
     if (!response.ok) {
       showProblem(text, box, [form]);
-      $("status").textContent = `The service answered ${response.status}.`;
+      const before = lastJson ? "; the figures below are those of the last valid request" : "";
+      $("status").textContent = `The service answered ${response.status}${before}.`;
       document.body.dataset.state = "problem";
       return;
     }

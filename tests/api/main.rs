@@ -11,6 +11,7 @@ mod locus;
 mod metrics;
 mod openapi;
 mod operations;
+mod plots;
 mod roots;
 mod severity;
 mod shutdown;
