@@ -7,6 +7,7 @@ WORKDIR /src
 # The manifest first, so that dependency downloads are cached across source edits.
 COPY Cargo.toml Cargo.lock ./
 COPY benches benches
+COPY assets assets
 COPY config config
 COPY src src
 RUN cargo build --release --locked --bin head-impact \
