@@ -112,7 +112,8 @@ fn frame<'a, 'b>(
 /// Only if plotters fails to write to its string (a bug).
 pub fn force_history_svg(plot: &ForceHistoryPlot<'_>) -> Result<String, PlotError> {
     let (t_range, f_range) = ranges(std::iter::once((plot.time, plot.force)));
-    let t_range = 0.0..t_range.end.max(plot.contact_duration.unwrap_or(0.0));
+    // The contact end stays inside the frame when the history stops before it.
+    let t_range = 0.0..t_range.end.max(1.04 * plot.contact_duration.unwrap_or(0.0));
     let time = Scale::time(t_range.end);
     let force = Scale::force(f_range.end.abs().max(f_range.start.abs()));
     let mut svg = String::new();

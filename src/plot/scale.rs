@@ -122,7 +122,10 @@ mod tests {
 
     #[test]
     fn labels_round_to_significant_digits() {
-        assert_eq!(Scale::force(1.0).label(10632.696509931695, 5), "10.633 kN");
+        assert_eq!(
+            Scale::force(10632.7).label(10632.696509931695, 5),
+            "10.633 kN"
+        );
         assert_eq!(
             Scale::time(1e-6).label(1.0976193061460783e-6, 5),
             "1.0976 µs"

@@ -421,3 +421,23 @@ async fn the_page_is_one_self_contained_document_with_a_field_for_every_paramete
     let post = app.post_json("/", "{}").await;
     assert_problem(post, 405).await;
 }
+
+#[tokio::test]
+async fn a_long_history_is_drawn_reduced_and_a_contact_end_past_it_is_still_marked() {
+    let app = spawn_app().await;
+    let body = edited_case(|r| r["output"] = json!({"samples": 20000, "t_end": 1e-6}));
+    let json: Value = app.post_impact(body.clone()).await.json().await.unwrap();
+    let svg = svg_answer(app.post_accepting("/impact", &body, SVG).await).await;
+    assert_eq!(svg.curves.len(), 1);
+    let drawn = svg.curves[0].split_whitespace().count();
+    assert!(
+        (1000..=2002).contains(&drawn),
+        "{drawn} points drawn of 20000"
+    );
+    // The history stops at 1 µs, before the contact ends (2.34 µs): the mark is still there.
+    assert!(json["contact_duration"].as_f64().unwrap() > 1e-6);
+    assert!(svg
+        .texts
+        .iter()
+        .any(|t| t.starts_with("contact ends at 2.3414 µs")));
+}
