@@ -2,8 +2,8 @@
 
 use super::scale::{format_significant, tick_label, unit_of_parameter, Scale};
 use super::{
-    colour, decimate, displayed, px, PlotError, CURVE_STROKE, DRAWING, MAX_CURVE_POINTS,
-    MAX_PLOT_POINTS,
+    colour, decimate, displayed, legend_headroom, px, PlotError, CURVE_STROKE, DRAWING,
+    MAX_CURVE_POINTS, MAX_PLOT_POINTS,
 };
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -47,9 +47,13 @@ pub struct SweepPlot<'a> {
     pub curves: Vec<SweepCurve<'a>>,
 }
 
-/// The time and force ranges that hold every curve, with headroom above for labels and a
-/// little room on the right (so that a mark at the last time stays visible).
-fn ranges<'a>(curves: impl Iterator<Item = (&'a [f64], &'a [f64])>) -> (Range<f64>, Range<f64>) {
+/// The time and force ranges that hold every curve, with headroom above for labels (and a
+/// legend of `legend_entries` lines) and a little room on the right (so that a mark at the
+/// last time stays visible).
+fn ranges<'a>(
+    curves: impl Iterator<Item = (&'a [f64], &'a [f64])>,
+    legend_entries: usize,
+) -> (Range<f64>, Range<f64>) {
     let (mut t_max, mut f_min, mut f_max) = (0.0_f64, 0.0_f64, 0.0_f64);
     for (time, force) in curves {
         t_max = time.iter().copied().fold(t_max, f64::max);
@@ -64,7 +68,11 @@ fn ranges<'a>(curves: impl Iterator<Item = (&'a [f64], &'a [f64])>) -> (Range<f6
     if f_max <= f_min {
         f_max = f_min + 1.0;
     }
-    let headroom = 0.15 * (f_max - f_min);
+    let headroom = if legend_entries == 0 {
+        0.15 * (f_max - f_min)
+    } else {
+        legend_headroom(f_max - f_min, 0.0, legend_entries, 0.15)
+    };
     (0.0..t_max * 1.04, f_min..f_max + headroom)
 }
 
@@ -111,7 +119,7 @@ fn frame<'a, 'b>(
 /// # Errors
 /// Only if plotters fails to write to its string (a bug).
 pub fn force_history_svg(plot: &ForceHistoryPlot<'_>) -> Result<String, PlotError> {
-    let (t_range, f_range) = ranges(std::iter::once((plot.time, plot.force)));
+    let (t_range, f_range) = ranges(std::iter::once((plot.time, plot.force)), 0);
     // The contact end stays inside the frame when the history stops before it.
     let t_range = 0.0..t_range.end.max(1.04 * plot.contact_duration.unwrap_or(0.0));
     let time = Scale::time(t_range.end);
@@ -192,7 +200,8 @@ pub fn force_history_svg(plot: &ForceHistoryPlot<'_>) -> Result<String, PlotErro
 /// Only if plotters fails to write to its string (a bug).
 pub fn sweep_svg(plot: &SweepPlot<'_>) -> Result<String, PlotError> {
     let solved = || plot.curves.iter().filter_map(|c| c.history);
-    let (t_range, f_range) = ranges(solved());
+    let legend_entries = plot.curves.len().min(MAX_LEGEND_ENTRIES + 1);
+    let (t_range, f_range) = ranges(solved(), legend_entries);
     let time = Scale::time(t_range.end);
     let force = Scale::force(f_range.end.abs().max(f_range.start.abs()));
     let unit = unit_of_parameter(plot.parameter).unwrap_or("");

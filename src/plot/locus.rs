@@ -1,7 +1,7 @@
 //! The root locus: poles in the complex plane as a parameter varies (the paper's Figs. 5-6).
 
 use super::scale::{format_significant, tick_label};
-use super::{colour, displayed, px, PlotError, CURVE_STROKE, DRAWING};
+use super::{colour, displayed, legend_headroom, px, PlotError, CURVE_STROKE, DRAWING};
 use plotters::prelude::*;
 use std::ops::Range;
 
@@ -43,14 +43,15 @@ fn power_of_thousand(largest: f64) -> i32 {
     (exponent.div_euclid(3) * 3).max(0)
 }
 
-fn padded(lo: f64, hi: f64) -> Range<f64> {
+/// `lo..hi` with a margin, and above it room for a legend of `entries` lines.
+fn padded(lo: f64, hi: f64, entries: usize) -> Range<f64> {
     let span = hi - lo;
-    let pad = if span > 0.0 {
-        0.08 * span
-    } else {
-        lo.abs().max(1.0) * 0.5
-    };
-    lo - pad..hi + pad
+    if span <= 0.0 {
+        let pad = lo.abs().max(1.0) * 0.5;
+        return lo - pad..hi + pad;
+    }
+    let pad = 0.08 * span;
+    lo - pad..hi + legend_headroom(span, pad, entries, 0.08)
 }
 
 /// The SVG plot of a root locus: Re and Im of the poles (in the pole unit, scaled by a power
@@ -88,9 +89,10 @@ pub fn locus_svg(plot: &LocusPlot<'_>) -> Result<String, PlotError> {
         (unit, 0) => format!("{part} p ({unit})"),
         (unit, power) => format!("{part} p (10^{power} {unit})"),
     };
+    let legend_entries = plot.branches.len().min(MAX_NAMED_BRANCHES) + plot.aperiodic.len();
     let (re_range, im_range) = (
-        padded(re_lo / scale, re_hi / scale),
-        padded(im_lo / scale, im_hi / scale),
+        padded(re_lo / scale, re_hi / scale, 0),
+        padded(im_lo / scale, im_hi / scale, legend_entries),
     );
     let (re_span, im_span) = (re_range.end - re_range.start, im_range.end - im_range.start);
     let with_unit = |value: f64| {

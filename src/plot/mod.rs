@@ -63,6 +63,14 @@ impl<E: std::error::Error + Send + Sync> From<plotters::drawing::DrawingAreaErro
     }
 }
 
+/// The room to leave above data spanning `span` (with `below` added underneath) so that a
+/// legend of `entries` lines in the upper corner stays clear of it; at least `least` times the
+/// span. A legend line is about 3.5 % of the plotting area's height, its frame 6 %.
+fn legend_headroom(span: f64, below: f64, entries: usize, least: f64) -> f64 {
+    let share = (0.06 + 0.035 * entries as f64).min(0.7);
+    ((span + below) * share / (1.0 - share)).max(least * span)
+}
+
 /// The colours of successive curves (colour-blind-safe, after Okabe and Ito).
 const PALETTE: [plotters::style::RGBColor; 8] = [
     plotters::style::RGBColor(0, 114, 178),
