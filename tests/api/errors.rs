@@ -126,7 +126,7 @@ async fn body_over_the_limit_is_413() {
 #[tokio::test]
 async fn unknown_route_is_404_and_wrong_method_is_405() {
     let app = spawn_app().await;
-    for path in ["/", "/nope", "/impact/x", "/docs/no-such-file.css"] {
+    for path in ["/nope", "/impact/x", "/docs/no-such-file.css"] {
         let problem = assert_problem(app.get(path).await, 404).await;
         assert_eq!(
             problem["type"], "urn:head-impact:problem:not-found",

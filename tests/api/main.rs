@@ -13,6 +13,7 @@ mod metrics;
 mod openapi;
 mod operations;
 mod overload;
+mod plots;
 mod roots;
 mod severity;
 mod shutdown;
