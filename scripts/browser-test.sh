@@ -26,31 +26,23 @@ fi
 cargo build --release --quiet --bin head-impact
 server_bin="$target/release/head-impact"
 
-free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
-port=$(free_port)
+source scripts/lib/server.sh
 driver_port=$(free_port)
 profile=$(mktemp -d "$tmp/head-impact-chromium.XXXXXX")
 server_log="$tmp/head-impact-browser-test-server.log"
 driver_log="$tmp/head-impact-browser-test-chromedriver.log"
 
-HEAD_IMPACT_SERVER__BIND="127.0.0.1:$port" HEAD_IMPACT_LOG__LEVEL=warn "$server_bin" serve >"$server_log" 2>&1 &
-server=$!
 # Its own process group, so that the browser it starts is stopped with it.
 setsid chromedriver --port="$driver_port" --allowed-ips=127.0.0.1 >"$driver_log" 2>&1 &
 driver=$!
 cleanup() {
-  kill "$server" 2>/dev/null || true
+  stop_server
   kill -- "-$driver" 2>/dev/null || kill "$driver" 2>/dev/null || true
-  wait "$server" "$driver" 2>/dev/null || true
+  wait "$driver" 2>/dev/null || true
   rm -rf "$profile"
 }
 trap cleanup EXIT
-
-for _ in $(seq 100); do
-  "$server_bin" health-check --addr "127.0.0.1:$port" 2>/dev/null && break
-  sleep 0.1
-done
-"$server_bin" health-check --addr "127.0.0.1:$port"
+start_server "$server_log"
 for _ in $(seq 100); do
   python3 -c "import urllib.request,sys; urllib.request.urlopen('http://127.0.0.1:$driver_port/status', timeout=1)" 2>/dev/null && break
   sleep 0.1
@@ -66,9 +58,7 @@ timeout --kill-after=10 "$limit" python3 scripts/browser-test.py \
 if [ "$status" -eq 124 ]; then
   echo "browser-test: did not finish within $limit s" >&2
 fi
-if grep -qiE 'panicked|ERROR' "$server_log"; then
-  echo "browser-test: the server logged errors ($server_log):" >&2
-  grep -iE 'panicked|ERROR' "$server_log" | head -20 >&2
+if server_logged_errors "$server_log" browser-test; then
   status=1
 fi
 echo "browser-test: $(chromium --version 2>/dev/null), $(($(date +%s) - start)) s, exit $status"

@@ -30,18 +30,11 @@ fi
 cargo build --release --quiet --bin head-impact
 server_bin="$target/release/head-impact"
 
-port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
-url="http://127.0.0.1:$port"
 log="${TMPDIR:-/tmp}/head-impact-contract-fuzz-server.log"
+source scripts/lib/server.sh
+trap stop_server EXIT
 # Default limits throughout: the fuzzer must meet the service as it is deployed.
-HEAD_IMPACT_SERVER__BIND="127.0.0.1:$port" HEAD_IMPACT_LOG__LEVEL=warn "$server_bin" serve >"$log" 2>&1 &
-server=$!
-trap 'kill "$server" 2>/dev/null || true; wait "$server" 2>/dev/null || true' EXIT
-for _ in $(seq 100); do
-  "$server_bin" health-check --addr "127.0.0.1:$port" 2>/dev/null && break
-  sleep 0.1
-done
-"$server_bin" health-check --addr "127.0.0.1:$port"
+start_server "$log"
 
 start=$(date +%s)
 status=0
@@ -65,9 +58,7 @@ fi
 if [ "$status" -eq 124 ]; then
   echo "contract-fuzz: schemathesis did not finish within $limit s" >&2
 fi
-if grep -qiE 'panicked|ERROR' "$log"; then
-  echo "contract-fuzz: the server logged errors ($log):" >&2
-  grep -iE 'panicked|ERROR' "$log" | head -20 >&2
+if server_logged_errors "$log" contract-fuzz; then
   status=1
 fi
 echo "contract-fuzz: schemathesis $version, seed $seed, $examples examples per operation, ${elapsed} s, exit $status"

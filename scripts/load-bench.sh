@@ -22,15 +22,9 @@ cargo build --release --quiet --bin head-impact --example load_bench
 server_bin="$target/release/head-impact"
 bench_bin="$target/release/examples/load_bench"
 
-port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
-url="http://127.0.0.1:$port"
-HEAD_IMPACT_SERVER__BIND="127.0.0.1:$port" HEAD_IMPACT_LOG__LEVEL=warn "$server_bin" serve &
-server=$!
-trap 'kill "$server" 2>/dev/null || true; wait "$server" 2>/dev/null || true' EXIT
-for _ in $(seq 100); do
-  "$server_bin" health-check --addr "127.0.0.1:$port" 2>/dev/null && break
-  sleep 0.1
-done
+source scripts/lib/server.sh
+trap stop_server EXIT
+start_server -
 
 echo "# head-impact load benchmark: $connections connections, ${seconds} s per scenario, $(nproc) CPU cores"
 echo

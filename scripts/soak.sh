@@ -20,16 +20,9 @@ target=${CARGO_TARGET_DIR:-target}
 cargo build --release --quiet --bin head-impact --example mixed_load
 server_bin="$target/release/head-impact"
 
-port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
-url="http://127.0.0.1:$port"
-HEAD_IMPACT_SERVER__BIND="127.0.0.1:$port" HEAD_IMPACT_LOG__LEVEL=warn \
-  HEAD_IMPACT_CACHE__MAX_BYTES=$((cache_mib * 1024 * 1024)) "$server_bin" serve &
-server=$!
-trap 'kill "$server" 2>/dev/null || true; wait "$server" 2>/dev/null || true' EXIT
-for _ in $(seq 100); do
-  "$server_bin" health-check --addr "127.0.0.1:$port" 2>/dev/null && break
-  sleep 0.1
-done
+source scripts/lib/server.sh
+trap stop_server EXIT
+start_server - HEAD_IMPACT_CACHE__MAX_BYTES=$((cache_mib * 1024 * 1024))
 
 echo "# head-impact soak: $connections connections, ${seconds} s, cache budget ${cache_mib} MiB, $(nproc) CPU cores"
 echo

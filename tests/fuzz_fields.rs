@@ -10,29 +10,13 @@
 //! the number of random rounds (default 3000).
 
 use head_impact::model::{Contact, FieldError, HeadMass, ImpactRequest, Limits, OutputSpec};
-use head_impact::model::{Scenario, Shell};
+use head_impact::model::{Scenario, Shell, SWEEPABLE_FIELDS};
 use serde_json::Value;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-const FIELDS: [&str; 17] = [
-    "head.radius",
-    "head.thickness",
-    "head.density",
-    "head.youngs_modulus",
-    "head.poisson_ratio",
-    "head.velocity",
-    "impactor.radius",
-    "impactor.thickness",
-    "impactor.density",
-    "impactor.youngs_modulus",
-    "impactor.poisson_ratio",
-    "impactor.velocity",
-    "contact.radius",
-    "contact.e0",
-    "contact.e_inf",
-    "contact.gamma",
-    "contact.tau_eps",
-];
+/// The 17 numbers of a scenario, in the order the constructors take them: the first 17
+/// fields a sweep may vary.
+const FIELDS: &[&str] = SWEEPABLE_FIELDS.split_at(17).0;
 
 /// Fields whose rules a change of `field` can break: its own, and the cross-field and derived
 /// rules it feeds (thickness < radius, contact radius <= shell radius, e_inf >= e0, closing
@@ -68,6 +52,10 @@ fn may_be_named(field: &str) -> Vec<String> {
 
 /// The 17 scenario numbers in the order of [`FIELDS`].
 fn numbers_of(request: &Value) -> [f64; 17] {
+    assert_eq!(
+        FIELDS[16], "contact.tau_eps",
+        "the scenario's numbers come first"
+    );
     let mut out = [0.0; 17];
     for (slot, field) in out.iter_mut().zip(FIELDS) {
         let (body, name) = field.split_once('.').unwrap();

@@ -149,40 +149,8 @@ fn free_port() -> u16 {
 
 #[test]
 fn the_binary_serves_until_sigterm() {
-    let port = free_port();
-    let bind = format!("127.0.0.1:{port}");
-    let mut server = Command::new(BIN)
-        .env("HEAD_IMPACT_SERVER__BIND", &bind)
-        .env("HEAD_IMPACT_LOG__FORMAT", "json")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let started = Instant::now();
-    let healthy = loop {
-        let probe = run(&["health-check", "--addr", &bind], b"", &[]);
-        if probe.status.success() {
-            break true;
-        }
-        if started.elapsed() > Duration::from_secs(10) {
-            break false;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    assert!(healthy, "health-check never succeeded");
-    let killed = Command::new("kill")
-        .args(["-TERM", &server.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(killed.success());
-    let deadline = Instant::now() + Duration::from_secs(10);
-    let status = loop {
-        if let Some(status) = server.try_wait().unwrap() {
-            break status;
-        }
-        assert!(Instant::now() < deadline, "no exit within 10 s of SIGTERM");
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let (mut server, bind) = start_binary();
+    let status = terminate(&mut server, Duration::from_secs(10));
     assert!(status.success(), "{status}");
     let mut logs = String::new();
     std::io::Read::read_to_string(&mut server.stderr.take().unwrap(), &mut logs).unwrap();
@@ -191,6 +159,26 @@ fn the_binary_serves_until_sigterm() {
     assert!(logs.contains("SIGTERM received"), "{logs}");
     let probe = run(&["health-check", "--addr", &bind], b"", &[]);
     assert_eq!(probe.status.code(), Some(1));
+}
+
+/// Sends SIGTERM and waits at most `limit` for the exit status.
+fn terminate(server: &mut std::process::Child, limit: Duration) -> std::process::ExitStatus {
+    let killed = Command::new("kill")
+        .args(["-TERM", &server.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let deadline = Instant::now() + limit;
+    loop {
+        if let Some(status) = server.try_wait().unwrap() {
+            return status;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "no exit within {limit:?} of SIGTERM"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
 }
 
 /// Starts the binary on a free port with JSON logs on a pipe; returns it and its address once
@@ -290,19 +278,7 @@ fn sigterm_under_load_completes_every_accepted_request_and_exits_0() {
         })
         .collect();
     std::thread::sleep(Duration::from_millis(700));
-    let killed = Command::new("kill")
-        .args(["-TERM", &server.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(killed.success());
-    let deadline = Instant::now() + Duration::from_secs(15);
-    let status = loop {
-        if let Some(status) = server.try_wait().unwrap() {
-            break status;
-        }
-        assert!(Instant::now() < deadline, "no exit within 15 s of SIGTERM");
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let status = terminate(&mut server, Duration::from_secs(15));
     for client in clients {
         runtime.block_on(client).unwrap();
     }
