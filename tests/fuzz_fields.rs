@@ -7,7 +7,8 @@
 //! finite, or the solver refuses with its reason. Never a panic, never a NaN or infinity.
 //!
 //! Deterministic (a fixed seed), so a failure can be replayed; `HEAD_IMPACT_FUZZ_ROUNDS` raises
-//! the number of random rounds (default 3000).
+//! the number of random rounds (default 3000) and `HEAD_IMPACT_FUZZ_SEED` (a u64) changes the
+//! seed.
 
 use head_impact::model::{Contact, FieldError, HeadMass, ImpactRequest, Limits, OutputSpec};
 use head_impact::model::{Scenario, Shell, SWEEPABLE_FIELDS};
@@ -294,7 +295,12 @@ fn random_bits_in_several_fields_are_rejected_by_name_or_solved_finite() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(3000);
     let bases = bases();
-    let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+    // Seed 0 (the default) is the CI run; xorshift needs a state other than zero.
+    let seed: u64 = std::env::var("HEAD_IMPACT_FUZZ_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    let mut rng = Rng((seed ^ 0x2545_f491_4f6c_dd1d).max(1));
     let mut tally = Tally::default();
     for _ in 0..rounds {
         let mut numbers = bases[rng.below(bases.len())];
