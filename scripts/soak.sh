@@ -30,8 +30,10 @@ status=0
 "$target/release/examples/mixed_load" "$url" "$seconds" "$connections" "$server" \
   2> >(tee "${TMPDIR:-/tmp}/head-impact-soak.err" >&2) || status=$?
 sleep 0.2
-cache_bytes=$(curl -s "$url/metrics" | awk '/^head_impact_cache_weighted_bytes /{print $2}')
-entries=$(curl -s "$url/metrics" | awk '/^head_impact_cache_entries /{print $2}')
+# python3 rather than curl: it is on every machine of this kind, curl is not promised.
+metrics=$(python3 -c "import urllib.request; print(urllib.request.urlopen('$url/metrics', timeout=10).read().decode())")
+cache_bytes=$(echo "$metrics" | awk '/^head_impact_cache_weighted_bytes /{print $2}')
+entries=$(echo "$metrics" | awk '/^head_impact_cache_entries /{print $2}')
 echo "| cache held at end | $((cache_bytes / 1024 / 1024)) MiB in $entries entries (budget ${cache_mib} MiB) |"
 peak_kb=$(sed -n 's/^peak_rss_kb=//p' "${TMPDIR:-/tmp}/head-impact-soak.err")
 limit_kb=$(( (cache_mib + overhead_mib) * 1024 ))

@@ -321,7 +321,8 @@ impl ImpactSeverity {
     /// not sent with nulls.
     pub fn first_non_finite(&self) -> Option<&'static str> {
         let a = &self.rigid_head_acceleration;
-        let mut figures = vec![
+        // Walked in place: this runs on every solve, so no list is built.
+        let fixed = [
             ("severity.head_mass", self.head_mass),
             ("severity.peak_contact_pressure", self.peak_contact_pressure),
             ("severity.head_velocity_change", self.head_velocity_change),
@@ -343,26 +344,30 @@ impl ImpactSeverity {
                 a.peak_acceleration.time,
             ),
         ];
-        for (name, w) in [
+        let windows = [
             ("severity.rigid_head_acceleration.hic15", a.hic15),
             ("severity.rigid_head_acceleration.hic36", a.hic36),
-        ] {
-            figures.extend([(name, w.value), (name, w.t1), (name, w.t2)]);
-        }
-        if let Some(clip) = a.clip_3ms {
-            figures.extend([
-                ("severity.rigid_head_acceleration.clip_3ms", clip.continuous),
-                ("severity.rigid_head_acceleration.clip_3ms", clip.cumulative),
-            ]);
-        }
-        for curve in &a.risk {
-            figures.push(("severity.rigid_head_acceleration.risk", curve.hic));
-            for p in &curve.probabilities {
-                figures.push(("severity.rigid_head_acceleration.risk", p.probability));
-            }
-        }
-        figures
+        ]
+        .into_iter()
+        .flat_map(|(name, w)| [(name, w.value), (name, w.t1), (name, w.t2)]);
+        let clip = a.clip_3ms.into_iter().flat_map(|clip| {
+            let name = "severity.rigid_head_acceleration.clip_3ms";
+            [(name, clip.continuous), (name, clip.cumulative)]
+        });
+        let risk = a.risk.iter().flat_map(|curve| {
+            let name = "severity.rigid_head_acceleration.risk";
+            std::iter::once((name, curve.hic)).chain(
+                curve
+                    .probabilities
+                    .iter()
+                    .map(move |p| (name, p.probability)),
+            )
+        });
+        fixed
             .into_iter()
+            .chain(windows)
+            .chain(clip)
+            .chain(risk)
             .find(|(_, x)| !x.is_finite())
             .map(|(name, _)| name)
     }
