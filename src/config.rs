@@ -47,9 +47,14 @@ pub struct ServerSettings {
     pub body_limit_bytes: usize,
     /// Most POST /impact requests at once; beyond it 503.
     pub max_in_flight: usize,
-    /// Longest a client may take to send a request's headers, or to start its next request on
-    /// a kept-alive connection (ms).
+    /// Longest a client may take to send a request's headers, from their first byte (ms).
     pub header_read_timeout_ms: u64,
+    /// Longest a connection may stay open without a request: before its first one, or between
+    /// two on a kept-alive connection (ms).
+    pub idle_timeout_ms: u64,
+    /// Longest one batch streamed in as `application/x-ndjson` may run, from its first byte to
+    /// its last answer (ms).
+    pub stream_timeout_ms: u64,
     /// Most open client connections; a new one beyond it is closed at once.
     pub max_connections: usize,
 }
@@ -187,6 +192,12 @@ impl Settings {
         }
         if self.server.header_read_timeout_ms == 0 {
             return bad("server.header_read_timeout_ms", "must be greater than 0");
+        }
+        if self.server.idle_timeout_ms == 0 {
+            return bad("server.idle_timeout_ms", "must be greater than 0");
+        }
+        if self.server.stream_timeout_ms == 0 {
+            return bad("server.stream_timeout_ms", "must be greater than 0");
         }
         if self.server.max_connections == 0 {
             return bad("server.max_connections", "must be greater than 0");

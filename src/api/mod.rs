@@ -17,6 +17,7 @@
 
 pub mod batch;
 pub mod cache;
+mod connection;
 mod documented;
 pub mod extract;
 pub mod impact;

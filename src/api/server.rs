@@ -1,10 +1,12 @@
 //! The server: bind, serve until stopped, let requests in flight finish.
 //!
 //! Connections are served by hyper with a header-read timeout (`server.header_read_timeout_ms`,
-//! which also bounds how long a kept-alive connection may wait for its next request) and a cap
-//! on open connections (`server.max_connections`, kept below the descriptor limit): clients that
-//! send nothing, or never finish their headers, are closed and cannot lock everyone out.
+//! from a request's first byte), an idle timeout (`server.idle_timeout_ms`, before a request
+//! starts; see [`super::connection`]) and a cap on open connections (`server.max_connections`,
+//! kept below the descriptor limit): clients that send nothing, or never finish their headers,
+//! are closed and cannot lock everyone out.
 
+use super::connection::watch;
 use super::router::app;
 use super::state::AppState;
 use crate::config::Settings;
@@ -30,6 +32,7 @@ pub struct Application {
     state: AppState,
     local_addr: SocketAddr,
     header_read_timeout: Duration,
+    idle_timeout: Duration,
     max_connections: usize,
 }
 
@@ -65,6 +68,7 @@ impl Application {
             state,
             local_addr,
             header_read_timeout: Duration::from_millis(settings.server.header_read_timeout_ms),
+            idle_timeout: Duration::from_millis(settings.server.idle_timeout_ms),
             max_connections: connection_cap(settings.server.max_connections),
         })
     }
@@ -104,7 +108,6 @@ impl Application {
         let mut builder = Builder::new(TokioExecutor::new());
         builder
             .http1()
-            .timer(TokioTimer::new())
             .header_read_timeout(self.header_read_timeout);
         builder.http2().timer(TokioTimer::new());
         let graceful = GracefulShutdown::new();
@@ -130,7 +133,10 @@ impl Application {
                 continue;
             };
             let service = TowerToHyperService::new(self.router.clone());
-            let connection = builder
+            let (stream, timer) = watch(stream, self.header_read_timeout, self.idle_timeout);
+            let mut connection_builder = builder.clone();
+            connection_builder.http1().timer(timer);
+            let connection = connection_builder
                 .serve_connection_with_upgrades(TokioIo::new(stream), service)
                 .into_owned();
             let connection = graceful.watch(connection);

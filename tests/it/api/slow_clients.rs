@@ -8,6 +8,7 @@ use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::TcpStream;
 
 const HEADER_TIMEOUT: Duration = Duration::from_millis(1000);
+const IDLE_TIMEOUT: Duration = Duration::from_millis(3000);
 const MAX_CONNECTIONS: usize = 300;
 const SLOW_CLIENTS: usize = 900;
 
@@ -15,6 +16,7 @@ const SLOW_CLIENTS: usize = 900;
 async fn slow_and_idle_connections_are_shed_and_health_answers_again() {
     let app = spawn_app_with(|s| {
         s.server.header_read_timeout_ms = HEADER_TIMEOUT.as_millis() as u64;
+        s.server.idle_timeout_ms = IDLE_TIMEOUT.as_millis() as u64;
         s.server.max_connections = MAX_CONNECTIONS;
     })
     .await;
@@ -65,25 +67,34 @@ async fn slow_and_idle_connections_are_shed_and_health_answers_again() {
         closed, SLOW_CLIENTS,
         "every slow connection is closed by the server"
     );
-    // An idle kept-alive connection is closed too, after the same bound.
-    let mut idle = TcpStream::connect(&address).await.unwrap();
-    idle.write_all(b"GET /health HTTP/1.1\r\nhost: x\r\n\r\n")
+    // An idle kept-alive connection, and one that never sent a byte, are closed after the idle
+    // timeout, not the (shorter) header timeout.
+    let mut kept_alive = TcpStream::connect(&address).await.unwrap();
+    kept_alive
+        .write_all(b"GET /health HTTP/1.1\r\nhost: x\r\n\r\n")
         .await
         .unwrap();
     let mut answer = vec![0u8; 4096];
-    let n = idle.read(&mut answer).await.unwrap();
+    let n = kept_alive.read(&mut answer).await.unwrap();
     assert!(String::from_utf8_lossy(&answer[..n]).starts_with("HTTP/1.1 200"));
+    let silent = TcpStream::connect(&address).await.unwrap();
     let waited = Instant::now();
-    let end = tokio::time::timeout(
-        HEADER_TIMEOUT + Duration::from_secs(5),
-        idle.read(&mut answer),
-    )
-    .await;
-    assert!(
-        matches!(end, Ok(Ok(0)) | Ok(Err(_))),
-        "the idle connection was not closed"
-    );
-    assert!(waited.elapsed() >= HEADER_TIMEOUT / 2);
+    for (name, mut stream) in [("kept-alive", kept_alive), ("silent", silent)] {
+        let end = tokio::time::timeout(
+            IDLE_TIMEOUT + Duration::from_secs(5),
+            stream.read(&mut answer),
+        )
+        .await;
+        assert!(
+            matches!(end, Ok(Ok(0)) | Ok(Err(_))),
+            "the {name} idle connection was not closed"
+        );
+        let after = waited.elapsed();
+        assert!(
+            after >= IDLE_TIMEOUT - Duration::from_millis(300),
+            "the {name} idle connection was closed after {after:?}, before the idle timeout"
+        );
+    }
     let refused = metric_in(
         &app.get("/metrics").await.text().await.unwrap(),
         "head_impact_connections_refused_total",
