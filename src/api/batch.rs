@@ -1,6 +1,9 @@
 //! `POST /impact/batch` (a JSON array in, a JSON array out) and `POST /impact/batch/ndjson`
 //! (the same body, each item's answer streamed as one line as soon as it is known).
 //!
+//! Both also take the body as `application/x-ndjson`, one request a line, read and answered as
+//! the lines arrive with no limit on their number ([`super::streamed`]).
+//!
 //! Each item is validated and solved on its own, in parallel on every free solver permit,
 //! through the same cache as `POST /impact` (see [`super::jobs`]). One item's problem does not
 //! fail the others: the status is 200 whenever the body itself is acceptable.
@@ -12,11 +15,14 @@ use super::jobs::{all_hits, solve_in_order, solve_jobs, ItemReport};
 use super::negotiate::{self, JSON, NDJSON};
 use super::represent::answer_in;
 use super::state::AppState;
+use super::streamed;
 use crate::contract::many::{BatchItem, BatchRequest};
+#[allow(unused_imports)]
+use crate::contract::ImpactRequest;
 use crate::contract::Problem;
 use crate::domain::ImpactCase;
 use axum::body::Body;
-use axum::extract::State;
+use axum::extract::{FromRequest, Request, State};
 use axum::http::{header, HeaderMap, HeaderValue};
 use axum::response::{IntoResponse, Response};
 use bytes::Bytes;
@@ -38,9 +44,11 @@ const FRAME_BYTES: usize = 256 * 1024;
     tag = "impact",
     operation_id = "impact_batch",
     request_body(
-        content = BatchRequest,
-        content_type = "application/json",
-        description = "A JSON array of /impact requests (0 to limits.max_batch items), each exactly a POST /impact body."
+        content(
+            (BatchRequest = "application/json"),
+            (ImpactRequest = "application/x-ndjson"),
+        ),
+        description = "A JSON array of /impact requests (0 to limits.max_batch items), each exactly a POST /impact body; or, as application/x-ndjson, one POST /impact body a line, any number of lines (each at most server.body_limit_bytes; blank lines are skipped and take no index), read and answered as they arrive within server.stream_timeout_ms. A streamed-in body is always answered as application/x-ndjson."
     ),
     responses(
         (status = 200, description = "One entry per item, in the order of the request.",
@@ -54,13 +62,13 @@ const FRAME_BYTES: usize = 256 * 1024;
         PostErrors,
     )
 )]
-pub async fn batch(
-    State(state): State<AppState>,
-    headers: HeaderMap,
-    body: Result<JsonBody, Problem>,
-) -> Response {
+pub async fn batch(State(state): State<AppState>, request: Request) -> Response {
+    if is_ndjson(request.headers()) {
+        return streamed_in(&state, request);
+    }
     // A batch never answers 406: what Accept does not choose is the JSON array.
-    let media = negotiate::choose(&headers, negotiate::BATCH).unwrap_or(JSON);
+    let media = negotiate::choose(request.headers(), negotiate::BATCH).unwrap_or(JSON);
+    let body = JsonBody::from_request(request, &state).await;
     let jobs = match jobs(&state, body).await {
         Ok(jobs) => jobs,
         Err(problem) => return problem.into_response(),
@@ -85,9 +93,11 @@ pub async fn batch(
     tag = "impact",
     operation_id = "impact_batch_ndjson",
     request_body(
-        content = BatchRequest,
-        content_type = "application/json",
-        description = "A JSON array of /impact requests (0 to limits.max_batch items), each exactly a POST /impact body."
+        content(
+            (BatchRequest = "application/json"),
+            (ImpactRequest = "application/x-ndjson"),
+        ),
+        description = "A JSON array of /impact requests (0 to limits.max_batch items), each exactly a POST /impact body; or, as application/x-ndjson, one POST /impact body a line, any number of lines (each at most server.body_limit_bytes; blank lines are skipped and take no index), read and answered as they arrive within server.stream_timeout_ms. A streamed-in body is always answered as application/x-ndjson."
     ),
     responses(
         (status = 200, description = "One `BatchItem` per line, in order of completion.",
@@ -97,10 +107,11 @@ pub async fn batch(
         PostErrors,
     )
 )]
-pub async fn batch_ndjson(
-    State(state): State<AppState>,
-    body: Result<JsonBody, Problem>,
-) -> Response {
+pub async fn batch_ndjson(State(state): State<AppState>, request: Request) -> Response {
+    if is_ndjson(request.headers()) {
+        return streamed_in(&state, request);
+    }
+    let body = JsonBody::from_request(request, &state).await;
     match jobs(&state, body).await {
         Ok(jobs) => stream(&state, jobs),
         Err(problem) => problem.into_response(),
@@ -117,6 +128,49 @@ async fn jobs(
         crate::service::batch::batch_items(b, &parser.inner.contract)
     })
     .await
+}
+
+/// `Content-Type: application/x-ndjson` (or `application/jsonl`): the body is one request a line.
+fn is_ndjson(headers: &HeaderMap) -> bool {
+    headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.split(';').next())
+        .is_some_and(|essence| {
+            let essence = essence.trim();
+            essence.eq_ignore_ascii_case(NDJSON)
+                || essence.eq_ignore_ascii_case("application/jsonl")
+        })
+}
+
+/// A batch streamed in: its lines are solved as they arrive and answered as a stream, each line
+/// at most `server.body_limit_bytes`, the whole within `server.stream_timeout_ms`.
+fn streamed_in(state: &AppState, request: Request) -> Response {
+    let (answers, lines) = mpsc::channel(streamed::ANSWERS_QUEUED);
+    let chunks = request.into_body().into_data_stream();
+    let (line_limit, timeout) = (state.inner.body_limit, state.inner.stream_timeout);
+    tokio::spawn(streamed::solve_stream(
+        state.clone(),
+        chunks,
+        line_limit,
+        timeout,
+        answers,
+    ));
+    let frames = futures_util::stream::unfold(lines, |mut lines| async move {
+        let mut frame = lines.recv().await?;
+        while frame.len() < FRAME_BYTES {
+            match lines.try_recv() {
+                Ok(line) => frame.extend_from_slice(&line),
+                Err(_) => break,
+            }
+        }
+        Some((Ok::<_, Infallible>(Bytes::from(frame)), lines))
+    });
+    (
+        [(header::CONTENT_TYPE, HeaderValue::from_static(NDJSON))],
+        Body::from_stream(frames),
+    )
+        .into_response()
 }
 
 /// The streamed answer: every report that is ready goes out in one frame.

@@ -36,6 +36,7 @@ pub mod router;
 pub mod server;
 pub mod severity;
 pub mod state;
+pub mod streamed;
 pub mod sweep;
 pub mod telemetry;
 

@@ -24,6 +24,8 @@ pub(crate) struct Inner {
     pub(crate) numeric_fields: Vec<(String, String)>,
     pub(crate) body_limit: usize,
     pub(crate) request_timeout: Duration,
+    /// Bound of a batch streamed in (`server.stream_timeout_ms`).
+    pub(crate) stream_timeout: Duration,
     pub(crate) in_flight: Arc<Semaphore>,
     /// The number of in-flight permits.
     pub(crate) max_in_flight: usize,
@@ -54,6 +56,7 @@ impl AppState {
                 contract,
                 body_limit: settings.server.body_limit_bytes,
                 request_timeout: settings.request_timeout(),
+                stream_timeout: std::time::Duration::from_millis(settings.server.stream_timeout_ms),
                 in_flight: Arc::new(Semaphore::new(settings.server.max_in_flight)),
                 max_in_flight: settings.server.max_in_flight,
                 solver_permits: Arc::new(Semaphore::new(settings.solver_concurrency())),

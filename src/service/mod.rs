@@ -7,6 +7,7 @@ pub mod batch;
 pub mod contact_pulse;
 pub mod impact;
 pub mod locus;
+pub mod ndjson;
 pub mod roots;
 pub mod severity;
 pub mod sweep;

@@ -1,27 +1,9 @@
 //! The binary: `solve` prints the bytes POST /impact answers; bad configuration exits cleanly;
 //! a port in use is one line; SIGTERM stops the server gracefully, under load too.
 
-use crate::common::{case_body, spawn_app, OPENAPI_FILE};
-use std::io::Write;
-use std::process::{Command, Output, Stdio};
+use crate::common::{case_body, free_port, run, spawn_app, start_binary_with, BIN, OPENAPI_FILE};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-const BIN: &str = env!("CARGO_BIN_EXE_head-impact");
-
-fn run(args: &[&str], stdin: &[u8], env: &[(&str, &str)]) -> Output {
-    let mut command = Command::new(BIN);
-    command
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    for (k, v) in env {
-        command.env(k, v);
-    }
-    let mut child = command.spawn().unwrap();
-    child.stdin.take().unwrap().write_all(stdin).unwrap();
-    child.wait_with_output().unwrap()
-}
 
 #[tokio::test]
 async fn solve_prints_the_bytes_the_api_answers() {
@@ -138,14 +120,6 @@ fn a_port_in_use_is_one_line_and_a_failure_exit() {
     assert!(stderr.contains("in use"), "{stderr}");
 }
 
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
 #[test]
 fn the_binary_serves_until_sigterm() {
     let (mut server, bind) = start_binary();
@@ -188,23 +162,7 @@ fn start_binary() -> (std::process::Child, String) {
 
 /// [`start_binary`] with logs in `format` ("text" or "json").
 fn start_binary_logging(format: &str) -> (std::process::Child, String) {
-    let bind = format!("127.0.0.1:{}", free_port());
-    let server = Command::new(BIN)
-        .env("HEAD_IMPACT_SERVER__BIND", &bind)
-        .env("HEAD_IMPACT_LOG__FORMAT", format)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let started = Instant::now();
-    while !run(&["health-check", "--addr", &bind], b"", &[])
-        .status
-        .success()
-    {
-        assert!(started.elapsed() < Duration::from_secs(10), "never healthy");
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    (server, bind)
+    start_binary_with(&[("HEAD_IMPACT_LOG__FORMAT", format)])
 }
 
 #[derive(Default, Debug)]

@@ -18,4 +18,5 @@ mod roots;
 mod severity;
 mod shutdown;
 mod slow_clients;
+mod streamed;
 mod sweep;

@@ -2,12 +2,14 @@
 //! the reference cases ([`cases`]), problem answers ([`problem`]), /metrics ([`metrics`]), a
 //! deterministic random source ([`rng`]) and relative errors (here).
 
+mod binary;
 mod cases;
 mod metrics;
 mod problem;
 mod rng;
 mod server;
 
+pub use binary::{free_port, peak_rss_bytes, run, start_binary_with, BIN};
 pub use cases::{case_body, cases, edited_case};
 pub use metrics::metric_in;
 pub use problem::{assert_problem, assert_problem_body, error_fields};

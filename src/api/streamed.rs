@@ -1,0 +1,191 @@
+//! A batch streamed in: `application/x-ndjson` lines read, solved and answered as they arrive,
+//! in memory bounded whatever the number of lines.
+//!
+//! The lines are taken in groups: as many as have arrived, up to [`GROUP_LINES`]. Each group is
+//! validated on the blocking pool and solved through [`super::jobs::solve_jobs`] (the cache,
+//! every free solver permit), and its answers go to a bounded channel that the response body
+//! drains. At most [`GROUPS_IN_FLIGHT`] groups are out at once, so a client that stops reading
+//! the answers stops the reading of its body too (TCP back-pressure), instead of letting
+//! answers pile up. `head-impact batch` runs the same pipeline on standard input.
+
+use super::jobs::solve_jobs;
+use super::state::AppState;
+use crate::contract::many::BatchItemFailed;
+use crate::contract::Problem;
+use crate::service::ndjson::{line_items, stream_cut, Line, LineSplitter, StreamCut};
+use bytes::Bytes;
+use futures_util::{FutureExt, Stream, StreamExt};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+use tokio::sync::{mpsc, Semaphore};
+use tokio::time::Instant;
+
+/// Most lines of one group.
+pub const GROUP_LINES: usize = 256;
+/// Most groups being validated or solved at once.
+pub const GROUPS_IN_FLIGHT: usize = 3;
+/// How long the last line of a stream cut short may wait for the client to take it.
+const LAST_LINE_GRACE: Duration = Duration::from_secs(5);
+/// Answer lines waiting for the client.
+pub const ANSWERS_QUEUED: usize = 256;
+
+/// How a stream ended.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StreamEnd {
+    /// Lines read (and answered, unless `cut`).
+    pub lines: usize,
+    /// Why the stream ended early, if it did; a last line saying so was sent.
+    pub cut: Option<StreamCut>,
+}
+
+/// Reads request lines from `chunks` (each line at most `line_limit` bytes) and sends one
+/// answer line (`BatchItem` JSON and `\n`) per request line to `answers`, in order of
+/// completion. Stops reading at `timeout` after the start or when `answers` is closed; a
+/// stream cut short ends with a line naming the first index not answered.
+pub async fn solve_stream<S, E>(
+    state: AppState,
+    chunks: S,
+    line_limit: usize,
+    timeout: Duration,
+    answers: mpsc::Sender<Vec<u8>>,
+) -> StreamEnd
+where
+    S: Stream<Item = Result<Bytes, E>> + Unpin,
+    E: std::fmt::Display,
+{
+    let deadline = Instant::now() + timeout;
+    let mut chunks = chunks;
+    let groups = Arc::new(Semaphore::new(GROUPS_IN_FLIGHT));
+    let answered = Arc::new(AtomicUsize::new(0));
+    let mut splitter = LineSplitter::new(line_limit);
+    let mut group: Vec<Line> = Vec::new();
+    let mut first_index = 0;
+    let mut cut = None;
+    let mut ended = false;
+    while !ended && !answers.is_closed() {
+        // Wait for input only with nothing to solve; otherwise take what has already come.
+        let next = if group.is_empty() {
+            match tokio::time::timeout_at(deadline, chunks.next()).await {
+                Ok(next) => next,
+                Err(_) => {
+                    cut = Some(StreamCut::Timeout {
+                        limit_ms: u64::try_from(timeout.as_millis()).unwrap_or(u64::MAX),
+                    });
+                    break;
+                }
+            }
+        } else {
+            match chunks.next().now_or_never() {
+                Some(next) => next,
+                None => {
+                    dispatch(
+                        &state,
+                        &groups,
+                        &mut group,
+                        &mut first_index,
+                        (line_limit, deadline),
+                        (&answers, &answered),
+                    )
+                    .await;
+                    continue;
+                }
+            }
+        };
+        match next {
+            Some(Ok(bytes)) => splitter.push(&bytes, &mut group),
+            Some(Err(e)) => {
+                cut = Some(StreamCut::Unreadable(e.to_string()));
+                break;
+            }
+            None => ended = true,
+        }
+        if ended {
+            std::mem::replace(&mut splitter, LineSplitter::new(line_limit)).finish(&mut group);
+        }
+        while group.len() >= GROUP_LINES || (ended && !group.is_empty()) {
+            dispatch(
+                &state,
+                &groups,
+                &mut group,
+                &mut first_index,
+                (line_limit, deadline),
+                (&answers, &answered),
+            )
+            .await;
+        }
+    }
+    // Every group out has answered once all the permits are back.
+    let _all = groups.acquire_many(GROUPS_IN_FLIGHT as u32).await;
+    if cut.is_none() && answered.load(Ordering::Relaxed) < first_index && !answers.is_closed() {
+        cut = Some(StreamCut::Timeout {
+            limit_ms: u64::try_from(timeout.as_millis()).unwrap_or(u64::MAX),
+        });
+    }
+    if let Some(why) = &cut {
+        let last = BatchItemFailed {
+            index: first_index,
+            problem: stream_cut(first_index, why.clone()),
+        };
+        let mut line = serde_json::to_vec(&last).unwrap_or_default();
+        line.push(b'\n');
+        let _ = tokio::time::timeout(LAST_LINE_GRACE, answers.send(line)).await;
+    }
+    StreamEnd {
+        lines: first_index,
+        cut,
+    }
+}
+
+/// Sends the first [`GROUP_LINES`] lines of `group` off to be solved, once a group slot is
+/// free (waiting for one is the back-pressure).
+async fn dispatch(
+    state: &AppState,
+    groups: &Arc<Semaphore>,
+    group: &mut Vec<Line>,
+    first_index: &mut usize,
+    (line_limit, deadline): (usize, Instant),
+    (answers, answered): (&mpsc::Sender<Vec<u8>>, &Arc<AtomicUsize>),
+) {
+    let take = group.len().min(GROUP_LINES);
+    let lines: Vec<Line> = group.drain(..take).collect();
+    let (offset, count) = (*first_index, lines.len());
+    *first_index += lines.len();
+    let Ok(slot) = groups.clone().acquire_owned().await else {
+        return;
+    };
+    let (state, answers, answered) = (state.clone(), answers.clone(), answered.clone());
+    tokio::spawn(async move {
+        let _slot = slot;
+        let parser = state.clone();
+        let jobs = match tokio::task::spawn_blocking(move || {
+            line_items(&lines, &parser.inner.contract, line_limit)
+        })
+        .await
+        {
+            Ok(jobs) => jobs,
+            Err(e) => {
+                tracing::error!(error = %e, "validating a group of lines failed");
+                vec![Err(Problem::internal()); count]
+            }
+        };
+        let (sink, mut reports) = mpsc::unbounded_channel();
+        let solver_state = state.clone();
+        let solving = tokio::spawn(async move { solve_jobs(&solver_state, jobs, sink).await });
+        while let Some(mut report) = reports.recv().await {
+            report.index += offset;
+            let mut line = report.to_json();
+            line.push(b'\n');
+            // A client that stops reading is given until the deadline, no longer.
+            if !matches!(
+                tokio::time::timeout_at(deadline, answers.send(line)).await,
+                Ok(Ok(()))
+            ) {
+                break;
+            }
+            answered.fetch_add(1, Ordering::Relaxed);
+        }
+        drop(reports);
+        let _ = solving.await;
+    });
+}
