@@ -2,7 +2,7 @@
 """Checks that the crate's layers import one way and that no two files import each other.
 
 Layers, lowest first: domain, solver, severity, contract, plot, service, config, api, main
-(severity may not import solver). A file imports another when it names a path into it
+and cli (the binary's subcommands, beside main; severity may not import solver). A file imports another when it names a path into it
 (`use crate::a::b`, `crate::a::b::Item`, `super::b`); a path through a folder's re-export
 (`crate::domain::Scenario`) counts as an import of the file that defines the item. Exits 1 and
 lists every upward import and every cycle between files.
@@ -13,7 +13,7 @@ from pathlib import Path
 
 SRC = Path(__file__).resolve().parent.parent / "src"
 RANK = {"domain": 0, "solver": 1, "severity": 2, "contract": 3, "plot": 4, "service": 5,
-        "config": 6, "api": 7, "lib": 8, "main": 9}
+        "config": 6, "api": 7, "lib": 8, "main": 9, "cli": 9}
 FORBIDDEN = {("severity", "solver")}
 
 

@@ -38,7 +38,9 @@ start_server "$log"
 
 start=$(date +%s)
 status=0
-timeout --signal=INT --kill-after=10 "$limit" \
+# The serializer of application/x-ndjson request bodies (scripts/schemathesis_hooks.py).
+PYTHONPATH="$PWD/scripts${PYTHONPATH:+:$PYTHONPATH}" SCHEMATHESIS_HOOKS=schemathesis_hooks \
+  timeout --signal=INT --kill-after=10 "$limit" \
   "$venv/bin/st" --config-file scripts/schemathesis.toml run "$url/openapi.json" \
   --mode all \
   --max-examples "$examples" \

@@ -2,6 +2,8 @@
 //! health probe for container healthchecks.
 #![forbid(unsafe_code)]
 
+mod cli;
+
 use clap::{Parser, Subcommand};
 use head_impact::api::{self, Application};
 use head_impact::config::Settings;
@@ -32,6 +34,15 @@ enum Command {
         /// Request JSON file, or - for standard input.
         file: PathBuf,
     },
+    /// Solve a batch streamed as ndjson (one POST /impact body a line, from FILE or - for
+    /// stdin) on every core, without a server: one answer line a request on stdout, as
+    /// POST /impact/batch streams it. Exit 0 when every line was answered (problems included),
+    /// 1 on an I/O error, 2 when FILE cannot be opened.
+    Batch {
+        /// ndjson file of requests, or - for standard input.
+        #[arg(default_value = "-")]
+        file: PathBuf,
+    },
     /// Print the OpenAPI 3.1 document (the content of openapi/openapi.json).
     Openapi,
     /// Exit 0 if GET /health on the configured (or given) address answers 200, else 1.
@@ -58,6 +69,10 @@ fn main() -> ExitCode {
         },
         Command::Solve { file } => match settings(cli.config.as_deref()) {
             Ok(s) => solve(&s, &file),
+            Err(code) => code,
+        },
+        Command::Batch { file } => match settings(cli.config.as_deref()) {
+            Ok(s) => cli::batch::run(&s, &file),
             Err(code) => code,
         },
         Command::HealthCheck { addr } => match settings(cli.config.as_deref()) {

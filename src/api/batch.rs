@@ -44,11 +44,9 @@ const FRAME_BYTES: usize = 256 * 1024;
     tag = "impact",
     operation_id = "impact_batch",
     request_body(
-        content(
-            (BatchRequest = "application/json"),
-            (ImpactRequest = "application/x-ndjson"),
-        ),
-        description = "A JSON array of /impact requests (0 to limits.max_batch items), each exactly a POST /impact body; or, as application/x-ndjson, one POST /impact body a line, any number of lines (each at most server.body_limit_bytes; blank lines are skipped and take no index), read and answered as they arrive within server.stream_timeout_ms. A streamed-in body is always answered as application/x-ndjson."
+        content = BatchRequest,
+        content_type = "application/json",
+        description = "A JSON array of /impact requests (0 to limits.max_batch items), each exactly a POST /impact body. (A body sent as application/x-ndjson is taken as POST /impact/batch/ndjson takes it, and answered as it answers.)"
     ),
     responses(
         (status = 200, description = "One entry per item, in the order of the request.",

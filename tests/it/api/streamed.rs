@@ -175,7 +175,10 @@ async fn each_line_is_answered_while_the_body_is_still_open() {
         assert_eq!(answer["index"], index);
         assert!(answer["result"]["peak_force"].as_f64().unwrap() > 0.0);
         // The next line is sent only now that this one is answered.
-        chunks.send(case_body((index + 1) % 3) + "\n").await.unwrap();
+        chunks
+            .send(case_body((index + 1) % 3) + "\n")
+            .await
+            .unwrap();
     }
     drop(chunks);
     let last = answers.next().await.expect("the last line's answer");
