@@ -2,6 +2,7 @@
 //! binary's command line.
 
 mod batch;
+mod batch_cli;
 mod cache;
 mod cli;
 mod errors;
