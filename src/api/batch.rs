@@ -26,6 +26,7 @@ use axum::extract::{FromRequest, Request, State};
 use axum::http::{header, HeaderMap, HeaderValue};
 use axum::response::{IntoResponse, Response};
 use bytes::Bytes;
+use futures_util::StreamExt;
 use std::convert::Infallible;
 use tokio::sync::mpsc;
 
@@ -62,7 +63,7 @@ const FRAME_BYTES: usize = 256 * 1024;
 )]
 pub async fn batch(State(state): State<AppState>, request: Request) -> Response {
     if is_ndjson(request.headers()) {
-        return streamed_in(&state, request);
+        return streamed_in(&state, request).await;
     }
     // A batch never answers 406: what Accept does not choose is the JSON array.
     let media = negotiate::choose(request.headers(), negotiate::BATCH).unwrap_or(JSON);
@@ -107,7 +108,7 @@ pub async fn batch(State(state): State<AppState>, request: Request) -> Response 
 )]
 pub async fn batch_ndjson(State(state): State<AppState>, request: Request) -> Response {
     if is_ndjson(request.headers()) {
-        return streamed_in(&state, request);
+        return streamed_in(&state, request).await;
     }
     let body = JsonBody::from_request(request, &state).await;
     match jobs(&state, body).await {
@@ -143,9 +144,14 @@ fn is_ndjson(headers: &HeaderMap) -> bool {
 
 /// A batch streamed in: its lines are solved as they arrive and answered as a stream, each line
 /// at most `server.body_limit_bytes`, the whole within `server.stream_timeout_ms`.
-fn streamed_in(state: &AppState, request: Request) -> Response {
+async fn streamed_in(state: &AppState, request: Request) -> Response {
     let (answers, lines) = mpsc::channel(streamed::ANSWERS_QUEUED);
-    let chunks = request.into_body().into_data_stream();
+    // The first chunk is read before the answer's head is sent: a client that sent
+    // `Expect: 100-continue` (curl does for large bodies) is then told to go on at once,
+    // instead of seeing the final answer first and waiting a second before sending its body.
+    let mut chunks = request.into_body().into_data_stream();
+    let first = chunks.next().await;
+    let chunks = futures_util::stream::iter(first).chain(chunks);
     let (line_limit, timeout) = (state.inner.body_limit, state.inner.stream_timeout);
     tokio::spawn(streamed::solve_stream(
         state.clone(),

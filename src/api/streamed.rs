@@ -18,7 +18,7 @@ use futures_util::{FutureExt, Stream, StreamExt};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use tokio::sync::{mpsc, Semaphore};
+use tokio::sync::{mpsc, Notify, Semaphore};
 use tokio::time::Instant;
 
 /// Most lines of one group.
@@ -58,6 +58,8 @@ where
     let mut chunks = chunks;
     let groups = Arc::new(Semaphore::new(GROUPS_IN_FLIGHT));
     let answered = Arc::new(AtomicUsize::new(0));
+    let group_done = Arc::new(Notify::new());
+    let mut groups_sent = 0usize;
     let mut splitter = LineSplitter::new(line_limit);
     let mut group: Vec<Line> = Vec::new();
     let mut first_index = 0;
@@ -76,16 +78,29 @@ where
                 }
             }
         } else {
-            match chunks.next().now_or_never() {
+            // Lines are waiting. With the solver idle they go at once (a client that sends
+            // a line and waits for its answer gets it); with groups out, more input is taken
+            // until one of them is done, so groups stay large while the solver is busy.
+            let busy = groups.available_permits() < GROUPS_IN_FLIGHT;
+            let ready = match chunks.next().now_or_never() {
+                Some(next) => Some(next),
+                None if busy => tokio::select! {
+                    next = tokio::time::timeout_at(deadline, chunks.next()) => next.ok(),
+                    () = group_done.notified() => None,
+                },
+                None => None,
+            };
+            match ready {
                 Some(next) => next,
                 None => {
+                    groups_sent += 1;
                     dispatch(
                         &state,
                         &groups,
                         &mut group,
                         &mut first_index,
                         (line_limit, deadline),
-                        (&answers, &answered),
+                        (&answers, &answered, &group_done),
                     )
                     .await;
                     continue;
@@ -104,13 +119,14 @@ where
             std::mem::replace(&mut splitter, LineSplitter::new(line_limit)).finish(&mut group);
         }
         while group.len() >= GROUP_LINES || (ended && !group.is_empty()) {
+            groups_sent += 1;
             dispatch(
                 &state,
                 &groups,
                 &mut group,
                 &mut first_index,
                 (line_limit, deadline),
-                (&answers, &answered),
+                (&answers, &answered, &group_done),
             )
             .await;
         }
@@ -131,6 +147,7 @@ where
         line.push(b'\n');
         let _ = tokio::time::timeout(LAST_LINE_GRACE, answers.send(line)).await;
     }
+    tracing::debug!(lines = first_index, groups = groups_sent, "stream ended");
     StreamEnd {
         lines: first_index,
         cut,
@@ -145,7 +162,7 @@ async fn dispatch(
     group: &mut Vec<Line>,
     first_index: &mut usize,
     (line_limit, deadline): (usize, Instant),
-    (answers, answered): (&mpsc::Sender<Vec<u8>>, &Arc<AtomicUsize>),
+    (answers, answered, group_done): (&mpsc::Sender<Vec<u8>>, &Arc<AtomicUsize>, &Arc<Notify>),
 ) {
     let take = group.len().min(GROUP_LINES);
     let lines: Vec<Line> = group.drain(..take).collect();
@@ -155,8 +172,8 @@ async fn dispatch(
         return;
     };
     let (state, answers, answered) = (state.clone(), answers.clone(), answered.clone());
+    let group_done = group_done.clone();
     tokio::spawn(async move {
-        let _slot = slot;
         let parser = state.clone();
         let jobs = match tokio::task::spawn_blocking(move || {
             line_items(&lines, &parser.inner.contract, line_limit)
@@ -187,5 +204,7 @@ async fn dispatch(
         }
         drop(reports);
         let _ = solving.await;
+        drop(slot);
+        group_done.notify_one();
     });
 }

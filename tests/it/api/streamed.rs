@@ -230,3 +230,31 @@ async fn a_stream_past_its_timeout_ends_with_a_line_naming_the_first_unread_inde
     drop(chunks);
     assert_eq!(app.get("/health").await.status(), 200);
 }
+
+#[tokio::test]
+async fn a_client_that_expects_100_continue_is_told_to_go_on_before_the_answer() {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let app = spawn_app_with(|_| {}).await;
+    let body = format!("{}\n", case_body(0));
+    let head = format!(
+        "POST /impact/batch HTTP/1.1\r\nhost: x\r\ncontent-type: application/x-ndjson\r\ncontent-length: {}\r\nexpect: 100-continue\r\nconnection: close\r\n\r\n",
+        body.len()
+    );
+    let mut stream = app.raw(&head, b"").await;
+    // Before: the final answer's head came first, and curl waited 1 s before sending the body.
+    let mut first = vec![0u8; 64];
+    let n = tokio::time::timeout(Duration::from_secs(5), stream.read(&mut first))
+        .await
+        .expect("an interim answer")
+        .unwrap();
+    let interim = String::from_utf8_lossy(&first[..n]).to_string();
+    assert!(interim.starts_with("HTTP/1.1 100 Continue"), "{interim}");
+    stream.write_all(body.as_bytes()).await.unwrap();
+    let mut rest = Vec::new();
+    stream.read_to_end(&mut rest).await.unwrap();
+    let rest = String::from_utf8_lossy(&rest).to_string();
+    assert!(
+        rest.contains("HTTP/1.1 200 OK") && rest.contains("\"peak_force\""),
+        "{rest}"
+    );
+}
