@@ -76,6 +76,10 @@ pub struct CacheSettings {
     pub max_bytes: u64,
     /// Time to live (s); 0 = none.
     pub ttl_seconds: u64,
+    /// Redis shared by replicas behind the memory cache; empty = none.
+    pub redis_url: String,
+    /// Longest one Redis operation may take (ms), connecting included.
+    pub redis_timeout_ms: u64,
 }
 
 /// `[solver]`.
@@ -206,6 +210,17 @@ impl Settings {
         if self.limits.max_sweep_points < 1 {
             return bad("limits.max_sweep_points", "must be at least 1");
         }
+        if self.cache.redis_timeout_ms == 0 {
+            return bad("cache.redis_timeout_ms", "must be greater than 0");
+        }
+        if !self.cache.redis_url.is_empty() {
+            if let Err(e) = redis::Client::open(self.cache.redis_url.as_str()) {
+                return bad(
+                    "cache.redis_url",
+                    &format!("not a Redis URL like redis://host:6379/0 ({e})"),
+                );
+            }
+        }
         if let Err(e) = tracing_subscriber::EnvFilter::builder().parse(&self.log.level) {
             return bad("log.level", &format!("not a valid log filter ({e})"));
         }
@@ -242,6 +257,16 @@ impl Settings {
     /// `cache.ttl_seconds` as a duration, `None` for no expiry.
     pub fn cache_ttl(&self) -> Option<Duration> {
         (self.cache.ttl_seconds > 0).then(|| Duration::from_secs(self.cache.ttl_seconds))
+    }
+
+    /// `cache.redis_url`, `None` when empty (no Redis tier).
+    pub fn redis_url(&self) -> Option<&str> {
+        Some(self.cache.redis_url.as_str()).filter(|url| !url.is_empty())
+    }
+
+    /// `cache.redis_timeout_ms` as a duration.
+    pub fn redis_timeout(&self) -> Duration {
+        Duration::from_millis(self.cache.redis_timeout_ms)
     }
 
     /// `solver.max_concurrent`, with 0 resolved to the number of CPU cores.
@@ -526,6 +551,37 @@ mod tests {
             assert!(!e.contains('\n'), "{e}");
             assert!(e.contains(needle), "{k}={v}: {e}");
         }
+    }
+
+    #[test]
+    fn the_redis_url_is_off_by_default_set_by_its_variable_and_checked() {
+        let s = Settings::default();
+        assert_eq!(s.redis_url(), None);
+        assert_eq!(s.redis_timeout(), Duration::from_millis(50));
+        let s = Settings::load(
+            None,
+            env(&[
+                ("HEAD_IMPACT_CACHE__REDIS_URL", "redis://redis:6379/0"),
+                ("HEAD_IMPACT_CACHE__REDIS_TIMEOUT_MS", "20"),
+            ]),
+        )
+        .unwrap();
+        assert_eq!(s.redis_url(), Some("redis://redis:6379/0"));
+        assert_eq!(s.redis_timeout(), Duration::from_millis(20));
+        for bad in ["localhost:6379", "http://redis:6379", "redis://", "rediss://redis:6379"] {
+            let e = Settings::load(None, env(&[("HEAD_IMPACT_CACHE__REDIS_URL", bad)]))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.starts_with("configuration error: cache.redis_url: not a Redis URL"),
+                "{bad}: {e}"
+            );
+            assert!(!e.contains('\n'), "{e}");
+        }
+        let e = Settings::load(None, env(&[("HEAD_IMPACT_CACHE__REDIS_TIMEOUT_MS", "0")]))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cache.redis_timeout_ms"), "{e}");
     }
 
     /// The messages a layering library would have to match (issue 12: figment named neither the

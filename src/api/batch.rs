@@ -46,7 +46,7 @@ const FRAME_BYTES: usize = 256 * 1024;
         (status = 200, description = "One entry per item, in the order of the request.",
             body = Vec<BatchItem>, content_type = "application/json",
             headers(
-                ("Cache-Status" = String, description = "`head-impact; hit` when every item that reached the cache was served from it, `head-impact; fwd=miss` otherwise. Per-item hits and misses are counted in head_impact_cache_hits_total / _misses_total."),
+                ("Cache-Status" = String, description = "`head-impact; hit; detail=memory` when every item that reached the cache was served from it (`detail=redis` when some came from the Redis shared by the replicas), `head-impact; fwd=miss` otherwise. Per-item hits and misses are counted in head_impact_cache_hits_total / _misses_total."),
                 ("x-request-id" = String, description = "The request's id (the client's, or a new UUID).")
             )),
         (status = 422, description = "The body is not a JSON array, or holds more than limits.max_batch requests (`invalid-request`, field `request body`). Problems of single items are not errors of the batch: they are answered in the item.",

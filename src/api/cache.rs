@@ -1,7 +1,12 @@
 //! The response cache of POST /impact (shared by the items of /impact/batch and the points of
 //! /impact/sweep), keyed on the validated computation. A cached answer keeps its typed form
 //! beside its bytes, so SVG, CSV and sweeps never parse JSON the server wrote itself.
+//!
+//! Two tiers: this process's memory, then (when `cache.redis_url` is set) a Redis shared with
+//! the other replicas ([`super::redis_tier`]). A lookup tries them in that order before it
+//! solves; a Redis hit fills memory, and a solve is written to both.
 
+use super::redis_tier::RedisTier;
 use crate::contract::answer::ImpactResponse;
 use crate::domain::{ImpactCase, OutputSpec};
 use axum::http::HeaderValue;
@@ -30,16 +35,40 @@ pub struct Solved {
     pub body: Bytes,
 }
 
+/// Which tier of the cache gave an answer, if any.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tier {
+    /// This process's memory.
+    Memory,
+    /// The Redis shared by the replicas.
+    Redis,
+    /// Neither: computed for this request (or not cacheable at all).
+    Miss,
+}
+
+impl Tier {
+    /// Whether the answer came from a cache.
+    pub fn is_hit(self) -> bool {
+        self != Tier::Miss
+    }
+}
+
 /// Name of the RFC 9211 header on every answer that went through the cache.
 pub const CACHE_STATUS: &str = "cache-status";
-/// `Cache-Status` of an answer served from the cache.
-pub const CACHE_HIT: &str = "head-impact; hit";
+/// `Cache-Status` of an answer served from this process's memory.
+pub const CACHE_HIT_MEMORY: &str = "head-impact; hit; detail=memory";
+/// `Cache-Status` of an answer served from the Redis shared by the replicas.
+pub const CACHE_HIT_REDIS: &str = "head-impact; hit; detail=redis";
 /// `Cache-Status` of an answer computed for this request (or not cacheable at all).
 pub const CACHE_MISS: &str = "head-impact; fwd=miss";
 
 /// Sets `Cache-Status` on an answer.
-pub fn with_cache_status(mut response: Response, hit: bool) -> Response {
-    let value = if hit { CACHE_HIT } else { CACHE_MISS };
+pub fn with_cache_status(mut response: Response, tier: Tier) -> Response {
+    let value = match tier {
+        Tier::Memory => CACHE_HIT_MEMORY,
+        Tier::Redis => CACHE_HIT_REDIS,
+        Tier::Miss => CACHE_MISS,
+    };
     response
         .headers_mut()
         .insert(CACHE_STATUS, HeaderValue::from_static(value));
@@ -59,6 +88,8 @@ pub struct ResponseCache {
     /// JSON parse and validation (equal bytes always give the same request).
     bodies: Cache<Bytes, Arc<ImpactCase>>,
     capacity: u64,
+    /// The shared tier behind memory, if configured.
+    redis: Option<RedisTier>,
 }
 
 /// Bodies up to this size are remembered by their bytes.
@@ -116,7 +147,13 @@ impl ResponseCache {
             cache: builder.build(),
             bodies: bodies.build(),
             capacity: max_bytes,
+            redis: None,
         }
+    }
+
+    /// The same cache with `redis` behind memory.
+    pub fn with_redis(self, redis: Option<RedisTier>) -> Self {
+        Self { redis, ..self }
     }
 
     /// The request these exact bytes were parsed into before, if remembered.
@@ -138,9 +175,11 @@ impl ResponseCache {
         }
     }
 
-    /// The cached answer for `key` (`true`: a hit), or the answer of `compute`, which runs
-    /// once however many callers ask for the same key at the same time (the others wait for
-    /// it; they are reported as misses). Failures are not cached.
+    /// The cached answer for `key` and the tier it came from (memory, then Redis), or the
+    /// answer of `compute`, which runs once however many callers ask for the same key at the
+    /// same time (the others wait for it, the Redis lookup included; they are reported as
+    /// misses). A Redis hit fills memory; a computed answer is written to Redis without
+    /// waiting. Failures are not cached.
     ///
     /// # Errors
     /// The [`InternalError`] of `compute`, shared by every waiting caller.
@@ -148,24 +187,77 @@ impl ResponseCache {
         &self,
         key: Arc<ImpactCase>,
         compute: F,
-    ) -> Result<(Answer, bool), Arc<InternalError>>
+    ) -> Result<(Answer, Tier), Arc<InternalError>>
     where
         F: Future<Output = Result<Answer, InternalError>>,
     {
         if let Some(answer) = self.cache.get(&key).await {
-            return Ok((answer, true));
+            return Ok((answer, Tier::Memory));
         }
-        let entry = self.cache.entry(key).or_try_insert_with(compute).await?;
-        Ok((entry.into_value(), false))
+        let from_redis = std::sync::atomic::AtomicBool::new(false);
+        let lookup_key = key.clone();
+        let entry = self
+            .cache
+            .entry(key)
+            .or_try_insert_with(async {
+                if let Some(redis) = &self.redis {
+                    if let Some(answer) = redis.get(&lookup_key).await {
+                        from_redis.store(true, std::sync::atomic::Ordering::Relaxed);
+                        return Ok(answer);
+                    }
+                }
+                let answer = compute.await?;
+                if let Some(redis) = &self.redis {
+                    redis.put(&lookup_key, &answer);
+                }
+                Ok(answer)
+            })
+            .await?;
+        let tier = if from_redis.load(std::sync::atomic::Ordering::Relaxed) {
+            Tier::Redis
+        } else {
+            Tier::Miss
+        };
+        Ok((entry.into_value(), tier))
     }
 
-    /// The cached answer for `key`, if any (no computation, no waiting for one in flight).
+    /// The cached answers of `keys`, in order, each with its tier (memory, then Redis for
+    /// the keys memory has not), without computing or waiting for a computation in flight.
+    /// Redis hits fill memory.
+    pub async fn get_many(&self, keys: &[Arc<ImpactCase>]) -> Vec<Option<(Answer, Tier)>> {
+        let mut found = Vec::with_capacity(keys.len());
+        for key in keys {
+            found.push(self.cache.get(key).await.map(|a| (a, Tier::Memory)));
+        }
+        let Some(redis) = &self.redis else {
+            return found;
+        };
+        let missing: Vec<usize> = (0..keys.len()).filter(|&i| found[i].is_none()).collect();
+        if missing.is_empty() {
+            return found;
+        }
+        let cases: Vec<&ImpactCase> = missing.iter().map(|&i| keys[i].as_ref()).collect();
+        for (i, answer) in missing.into_iter().zip(redis.get_many(&cases).await) {
+            if let Some(answer) = answer {
+                self.cache.insert(keys[i].clone(), answer.clone()).await;
+                found[i] = Some((answer, Tier::Redis));
+            }
+        }
+        found
+    }
+
+    /// The cached answer for `key` in memory, if any (no Redis, no computation, no waiting
+    /// for one in flight).
     pub async fn get(&self, key: &ImpactCase) -> Option<Answer> {
         self.cache.get(key).await
     }
 
-    /// Stores `answer` for `key` (for callers that computed it themselves, such as a batch).
+    /// Stores `answer` for `key` (for callers that computed it themselves, such as a batch),
+    /// in memory and, without waiting, in Redis.
     pub async fn insert(&self, key: Arc<ImpactCase>, answer: Answer) {
+        if let Some(redis) = &self.redis {
+            redis.put(&key, &answer);
+        }
         self.cache.insert(key, answer).await;
     }
 

@@ -3,7 +3,7 @@
 //! set (numbers compared by value, field order and formatting irrelevant); the plot and the
 //! CSV are drawn from the cached typed answer, so four formats of one request cost one solve.
 
-use super::cache::{with_cache_status, Answer};
+use super::cache::{with_cache_status, Answer, Tier};
 use super::documented::{NotAcceptable, PostErrors};
 use super::extract::{parse_off_the_workers, JsonBody};
 use super::negotiate::{self, vary_on_accept, CSV, JSON, SVG};
@@ -20,7 +20,8 @@ use std::sync::Arc;
 /// Computes the contact force of one impact.
 ///
 /// The answer is cached on the validated parameter set; `Cache-Status` says whether this
-/// answer came from the cache. `Accept: image/svg+xml` or `text/csv` here answers as
+/// answer came from the cache, and from which tier (this replica's memory, or the Redis
+/// shared by the replicas when the service has one). `Accept: image/svg+xml` or `text/csv` here answers as
 /// `POST /impact/svg` or `POST /impact/csv` do (q-values honoured; JSON when absent, `*/*` or
 /// tied); this document lists JSON only, so that generated clients get one type.
 #[utoipa::path(
@@ -38,7 +39,7 @@ use std::sync::Arc;
             body = ImpactResponse, content_type = "application/json",
             headers(
                 ("Vary" = String, description = "`accept` (and `accept-encoding`): the representation depends on `Accept`."),
-                ("Cache-Status" = String, description = "RFC 9211: `head-impact; hit` (served from the cache) or `head-impact; fwd=miss` (computed for this request)."),
+                ("Cache-Status" = String, description = "RFC 9211: `head-impact; hit; detail=memory` (served from this replica's memory), `head-impact; hit; detail=redis` (from the Redis shared by the replicas, cache.redis_url) or `head-impact; fwd=miss` (computed for this request)."),
                 ("x-request-id" = String, description = "The request's id (the client's, or a new UUID).")
             )),
         (status = 422, description = "The JSON breaks rules of the contract, every violation listed in `errors` (`invalid-request`, unknown fields and repeated names included); or the solver cannot give a trustworthy answer for these parameters (`solver-refused`).",
@@ -54,7 +55,7 @@ pub async fn impact(
 ) -> Response {
     match negotiate::choose(&headers, negotiate::IMPACT) {
         Ok(media) => vary_on_accept(represented(&state, body, media).await),
-        Err(problem) => vary_on_accept(with_cache_status(problem.into_response(), false)),
+        Err(problem) => vary_on_accept(with_cache_status(problem.into_response(), Tier::Miss)),
     }
 }
 
@@ -118,8 +119,8 @@ async fn represented(
     body: Result<JsonBody, Problem>,
     media: &'static str,
 ) -> Response {
-    let (response, hit) = match answer(state, body).await {
-        Ok((Answer::Solved(solved), hit)) => {
+    let (response, tier) = match answer(state, body).await {
+        Ok((Answer::Solved(solved), tier)) => {
             let rendered = if media == JSON {
                 Ok(solved.body.clone())
             } else {
@@ -130,22 +131,22 @@ async fn represented(
                     Ok(bytes) => represent::answer_in(media, bytes),
                     Err(problem) => problem.into_response(),
                 },
-                hit,
+                tier,
             )
         }
-        Ok((Answer::Refused(detail), hit)) => (
+        Ok((Answer::Refused(detail), tier)) => (
             Problem::solver_refused(detail.as_ref()).into_response(),
-            hit,
+            tier,
         ),
-        Err(problem) => (problem.into_response(), false),
+        Err(problem) => (problem.into_response(), Tier::Miss),
     };
-    with_cache_status(response, hit)
+    with_cache_status(response, tier)
 }
 
 async fn answer(
     state: &AppState,
     body: Result<JsonBody, Problem>,
-) -> Result<(Answer, bool), Problem> {
+) -> Result<(Answer, Tier), Problem> {
     let JsonBody(bytes) = body?;
     let key = match state.inner.cache.parsed(&bytes).await {
         Some(key) => key,
@@ -162,7 +163,7 @@ async fn answer(
         }
     };
     let solver_key = key.clone();
-    let (answer, hit) = state
+    let (answer, tier) = state
         .inner
         .cache
         .get_or_compute(
@@ -174,10 +175,10 @@ async fn answer(
             tracing::error!(error = %e, "solve failed");
             Problem::internal()
         })?;
-    if hit {
+    if tier.is_hit() {
         state.inner.metrics.cache_hit();
     } else {
         state.inner.metrics.cache_miss();
     }
-    Ok((answer, hit))
+    Ok((answer, tier))
 }

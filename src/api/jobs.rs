@@ -13,7 +13,7 @@
 //! - each item's answer is reported as soon as it is known, which is what the
 //!   `application/x-ndjson` stream of a batch sends.
 
-use super::cache::{Answer, InternalError, Solved};
+use super::cache::{Answer, InternalError, Solved, Tier};
 use super::metrics::Metrics;
 use super::pool::{answer_of, panic_message};
 use super::state::AppState;
@@ -45,8 +45,8 @@ pub struct ItemReport {
     pub index: usize,
     /// Its answer.
     pub answer: ItemAnswer,
-    /// `true` if the answer was served from the response cache.
-    pub cache_hit: bool,
+    /// The cache tier that served the answer ([`Tier::Miss`]: solved, or invalid).
+    pub cache: Tier,
 }
 
 impl ItemReport {
@@ -104,7 +104,7 @@ pub async fn solve_jobs(
                 let _ = sink.send(ItemReport {
                     index,
                     answer: ItemAnswer::Failed(problem),
-                    cache_hit: false,
+                    cache: Tier::Miss,
                 });
             }
         }
@@ -113,12 +113,15 @@ pub async fn solve_jobs(
     let cache = &state.inner.cache;
     let metrics = &state.inner.metrics;
     let mut misses = Vec::new();
-    for job in distinct {
-        match cache.get(&job.request).await {
-            Some(answer) => {
+    let keys: Vec<Arc<ImpactCase>> = distinct.iter().map(|job| job.request.clone()).collect();
+    let found = cache.get_many(&keys).await;
+    drop(keys);
+    for (job, found) in distinct.into_iter().zip(found) {
+        match found {
+            Some((answer, tier)) => {
                 for &index in &job.indices {
                     metrics.cache_hit();
-                    let _ = sink.send(report(index, Ok(answer.clone()), true));
+                    let _ = sink.send(report(index, Ok(answer.clone()), tier));
                 }
             }
             None => misses.push(job),
@@ -180,7 +183,7 @@ async fn worker(
                 let answer = solve_now(&job.request, &metrics);
                 for &index in &job.indices {
                     metrics.cache_miss();
-                    let _ = chunk_sink.send(report(index, answer.clone(), false));
+                    let _ = chunk_sink.send(report(index, answer.clone(), Tier::Miss));
                 }
                 answers.push(answer.ok());
             }
@@ -201,7 +204,7 @@ async fn worker(
                 for job in &jobs[start..end] {
                     for &index in &job.indices {
                         let failure = Err(InternalError(format!("batch chunk failed: {e}")));
-                        let _ = sink.send(report(index, failure, false));
+                        let _ = sink.send(report(index, failure, Tier::Miss));
                     }
                 }
             }
@@ -231,7 +234,7 @@ fn solve_now(request: &ImpactCase, metrics: &Metrics) -> Result<Answer, Internal
     }
 }
 
-fn report(index: usize, answer: Result<Answer, InternalError>, cache_hit: bool) -> ItemReport {
+fn report(index: usize, answer: Result<Answer, InternalError>, cache: Tier) -> ItemReport {
     let answer = match answer {
         Ok(Answer::Solved(solved)) => ItemAnswer::Solved(solved),
         Ok(Answer::Refused(detail)) => ItemAnswer::Failed(Problem::solver_refused(detail.as_ref())),
@@ -243,7 +246,7 @@ fn report(index: usize, answer: Result<Answer, InternalError>, cache_hit: bool) 
     ItemReport {
         index,
         answer,
-        cache_hit,
+        cache,
     }
 }
 
@@ -269,23 +272,29 @@ pub async fn solve_in_order(
                 ItemReport {
                     index,
                     answer: ItemAnswer::Failed(Problem::internal()),
-                    cache_hit: false,
+                    cache: Tier::Miss,
                 }
             })
         })
         .collect()
 }
 
-/// `hit` when every item that reached the cache was served from it (and there was one).
-pub fn all_hits(reports: &[ItemReport]) -> bool {
-    let mut any = false;
+/// A hit when every item that reached the cache was served from it (and there was one):
+/// [`Tier::Redis`] if any of them came from Redis, else [`Tier::Memory`]; otherwise a miss.
+pub fn all_hits(reports: &[ItemReport]) -> Tier {
+    let mut tier = Tier::Miss;
     for report in reports {
-        if report.cache_hit {
-            any = true;
-        } else if !matches!(&report.answer, ItemAnswer::Failed(p) if p.kind == ProblemKind::InvalidRequest)
-        {
-            return false;
+        match report.cache {
+            Tier::Redis => tier = Tier::Redis,
+            Tier::Memory if tier == Tier::Miss => tier = Tier::Memory,
+            Tier::Memory => {}
+            Tier::Miss => {
+                if !matches!(&report.answer, ItemAnswer::Failed(p) if p.kind == ProblemKind::InvalidRequest)
+                {
+                    return Tier::Miss;
+                }
+            }
         }
     }
-    any
+    tier
 }

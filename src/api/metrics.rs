@@ -222,6 +222,10 @@ pub struct Metrics {
     solver_permits_in_use: ScrapeGauge,
     runtime_tasks_alive: ScrapeGauge,
     log_lines_dropped: Counter,
+    redis_hits: Counter,
+    redis_misses: Counter,
+    redis_errors: Counter,
+    redis_skipped: Counter,
 }
 
 /// Cache figures read at scrape time.
@@ -342,6 +346,22 @@ impl Default for Metrics {
             "head_impact_timeouts",
             "POST requests answered 408 after the request timeout",
         );
+        let redis_hits = counter(
+            "head_impact_redis_hits",
+            "Lookups answered by the Redis tier (cache.redis_url); each is also a head_impact_cache_hits_total",
+        );
+        let redis_misses = counter(
+            "head_impact_redis_misses",
+            "Lookups the Redis tier had no answer for",
+        );
+        let redis_errors = counter(
+            "head_impact_redis_errors",
+            "Redis operations that failed or timed out (cache.redis_timeout_ms); the request went on without Redis",
+        );
+        let redis_skipped = counter(
+            "head_impact_redis_skipped",
+            "Redis operations not tried: circuit open after failures in a row, reconnect under way, or too many writes in flight",
+        );
         registry.register(
             "head_impact_build",
             "The running build: its crate version",
@@ -367,6 +387,10 @@ impl Default for Metrics {
             solver_permits_in_use,
             runtime_tasks_alive,
             log_lines_dropped,
+            redis_hits,
+            redis_misses,
+            redis_errors,
+            redis_skipped,
         }
     }
 }
@@ -386,6 +410,26 @@ impl Metrics {
     /// A cache miss of POST /impact.
     pub fn cache_miss(&self) {
         self.cache_misses.inc();
+    }
+
+    /// A lookup answered by Redis.
+    pub fn redis_hit(&self) {
+        self.redis_hits.inc();
+    }
+
+    /// A lookup Redis had no answer for.
+    pub fn redis_miss(&self) {
+        self.redis_misses.inc();
+    }
+
+    /// A Redis operation that failed or timed out.
+    pub fn redis_error(&self) {
+        self.redis_errors.inc();
+    }
+
+    /// A Redis operation not tried (circuit open, reconnect under way, writes full).
+    pub fn redis_skipped(&self) {
+        self.redis_skipped.inc();
     }
 
     /// A solve starts.
@@ -661,6 +705,8 @@ mod tests {
             "head_impact_solver_duration_seconds_count 1",
             "head_impact_overloaded_total 0",
             "head_impact_timeouts_total 0",
+            "head_impact_redis_hits_total 0",
+            "head_impact_redis_errors_total 0",
             "# TYPE head_impact_build_info gauge",
             &format!("head_impact_build_info{{version=\"{}\"}} 1", env!("CARGO_PKG_VERSION")),
         ] {

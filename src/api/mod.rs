@@ -29,6 +29,7 @@ pub mod operations;
 pub mod page;
 pub mod pool;
 pub mod problem;
+pub mod redis_tier;
 pub mod represent;
 pub mod roots;
 pub mod router;

@@ -1,7 +1,7 @@
 //! The router: every route, its guard (load shedding and the request timeout) and the
 //! middleware around them all.
 
-use super::cache::{with_cache_status, CACHE_STATUS};
+use super::cache::{with_cache_status, Tier, CACHE_STATUS};
 use super::negotiate::NDJSON;
 use super::pool::panic_message;
 use super::problem::{for_status, PROBLEM_JSON};
@@ -171,7 +171,7 @@ async fn guard_other(State(state): State<AppState>, request: Request, next: Next
 async fn guard(state: &AppState, request: Request, next: Next, cache_status: bool) -> Response {
     let mark = |response: Response| {
         if cache_status {
-            with_cache_status(response, false)
+            with_cache_status(response, Tier::Miss)
         } else {
             response
         }
@@ -247,7 +247,7 @@ async fn problem_for_every_error(request: Request, next: Next) -> Response {
     let response = Response::from_parts(parts, fresh.into_body());
     let cached = matches!(path.as_str(), "/impact" | "/impact/svg" | "/impact/csv");
     if cached && !response.headers().contains_key(CACHE_STATUS) {
-        return with_cache_status(response, false);
+        return with_cache_status(response, Tier::Miss);
     }
     response
 }

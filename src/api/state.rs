@@ -3,6 +3,7 @@
 
 use super::cache::ResponseCache;
 use super::metrics::{LoadGauges, Metrics};
+use super::redis_tier::RedisTier;
 use crate::config::Settings;
 use crate::contract::answer::Health;
 use crate::contract::Contract;
@@ -48,6 +49,17 @@ impl AppState {
         })
         .expect("health serializes");
         let contract = Contract::new(limits);
+        let metrics = Arc::new(Metrics::default());
+        let redis = settings.redis_url().and_then(|url| {
+            RedisTier::new(
+                url,
+                settings.redis_timeout(),
+                settings.cache_ttl(),
+                metrics.clone(),
+            )
+            .map_err(|e| tracing::error!(error = %e, "cache.redis_url: Redis tier off"))
+            .ok()
+        });
         Self {
             inner: Arc::new(Inner {
                 numeric_fields: contract.numeric_fields(),
@@ -58,8 +70,9 @@ impl AppState {
                 max_in_flight: settings.server.max_in_flight,
                 solver_permits: Arc::new(Semaphore::new(settings.solver_concurrency())),
                 solver_concurrency: settings.solver_concurrency(),
-                cache: ResponseCache::new(settings.cache.max_bytes, settings.cache_ttl()),
-                metrics: Arc::new(Metrics::default()),
+                cache: ResponseCache::new(settings.cache.max_bytes, settings.cache_ttl())
+                    .with_redis(redis),
+                metrics,
                 cors_origins: settings.cors.allowed_origins.clone(),
                 health: health.into(),
                 openapi: OnceLock::new(),

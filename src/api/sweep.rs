@@ -5,7 +5,7 @@
 //! and solved exactly as `POST /impact` would (through the same cache, so a repeated point is a
 //! hit), in parallel on every free solver permit.
 
-use super::cache::with_cache_status;
+use super::cache::{with_cache_status, Tier};
 use super::documented::{NotAcceptable, PostErrors};
 use super::extract::{parse_off_the_workers, JsonBody};
 use super::jobs::{all_hits, solve_in_order, ItemAnswer};
@@ -38,7 +38,7 @@ use bytes::Bytes;
             body = SweepResponse, content_type = "application/json",
             headers(
                 ("Vary" = String, description = "`accept` (and `accept-encoding`): the representation depends on `Accept`."),
-                ("Cache-Status" = String, description = "`head-impact; hit` when every valid point was served from the cache, `head-impact; fwd=miss` otherwise."),
+                ("Cache-Status" = String, description = "`head-impact; hit; detail=memory` when every valid point was served from the cache (`detail=redis` when some came from the Redis shared by the replicas), `head-impact; fwd=miss` otherwise."),
                 ("x-request-id" = String, description = "The request's id (the client's, or a new UUID).")
             )),
         (status = 422, description = "The sweep breaks rules of the contract, every violation in `errors` (`invalid-request`): `parameter` not a numeric field, neither or both of `values` and `range`, a non-number in `values`, more than limits.max_sweep_points points, `range` invalid, `history` not a boolean, unknown fields, or a fault of the base on another field than the swept one (`base.head.thickness`, ...).",
@@ -90,17 +90,17 @@ async fn answered(
     media: &'static str,
 ) -> Response {
     match sweep_body(state, body, media).await {
-        Ok((bytes, hit)) => with_cache_status(represent::answer_in(media, bytes), hit),
+        Ok((bytes, tier)) => with_cache_status(represent::answer_in(media, bytes), tier),
         Err(problem) => problem.into_response(),
     }
 }
 
-/// The sweep's answer in `media` and whether every valid point was a cache hit.
+/// The sweep's answer in `media` and the cache tier of its points ([`all_hits`]).
 async fn sweep_body(
     state: &AppState,
     body: Result<JsonBody, Problem>,
     media: &'static str,
-) -> Result<(Bytes, bool), Problem> {
+) -> Result<(Bytes, Tier), Problem> {
     let JsonBody(bytes) = body?;
     let parser = state.clone();
     let sweep = parse_off_the_workers(bytes, move |b| {
@@ -123,7 +123,7 @@ async fn sweep_body(
         .map(|p| (p.value, p.request.map_err(Problem::invalid)))
         .unzip();
     let reports = solve_in_order(state, jobs).await;
-    let hit = all_hits(&reports);
+    let tier = all_hits(&reports);
     let body = tokio::task::spawn_blocking(move || {
         let answers = reports.iter().map(|r| match &r.answer {
             ItemAnswer::Solved(solved) => Ok(&solved.response),
@@ -143,5 +143,5 @@ async fn sweep_body(
         tracing::error!(error = %e, "sweep assembly task failed");
         Problem::internal()
     })??;
-    Ok((body, hit))
+    Ok((body, tier))
 }

@@ -1,10 +1,10 @@
 //! The answer of `POST /impact` and `head-impact solve`, field for field.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 /// Contact force history and its summary figures.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct ImpactResponse {
     /// Largest contact force on [0, contact_duration] (N); over [0, horizon] if the contact
     /// does not end within the horizon.
@@ -37,7 +37,7 @@ pub struct ImpactResponse {
 }
 
 /// Columnar force history.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct History {
     /// Times (s).
     #[schema(example = json!([0.0, 1.1707060410361253e-7]))]
@@ -48,7 +48,7 @@ pub struct History {
 }
 
 /// A complex number.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct ComplexNumber {
     /// Real part (1/s).
     #[schema(example = -226044.4)]
@@ -59,7 +59,7 @@ pub struct ComplexNumber {
 }
 
 /// Derived quantities of one body.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct BodyDerivedResponse {
     /// Quasi-longitudinal wave speed G1 = sqrt(E / (rho (1 - nu^2))) (m/s), eq. (10).
     #[schema(example = 1896.0625535006645)]
@@ -82,7 +82,7 @@ pub struct BodyDerivedResponse {
 }
 
 /// Derived quantities of the scenario.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct DerivedResponse {
     /// Body 1, the head.
     pub head: BodyDerivedResponse,
@@ -117,7 +117,7 @@ impl From<crate::domain::Derived> for DerivedResponse {
 }
 
 /// A Head Injury Criterion and the window that attains it.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct HicResponse {
     /// max over windows [t1, t2] of (t2 - t1) [mean acceleration in g]^2.5, t in s
     /// (dimensionless by convention). Range: >= 0; 0 when no window has a positive mean.
@@ -133,7 +133,7 @@ pub struct HicResponse {
 }
 
 /// The 3 ms clip levels.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct ClipResponse {
     /// Largest acceleration held throughout some 3 ms interval (g). Range: between the
     /// smallest and the largest acceleration of the record.
@@ -146,7 +146,7 @@ pub struct ClipResponse {
 }
 
 /// The largest acceleration and its time.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct PeakResponse {
     /// Largest acceleration (g). Range: any finite number.
     #[schema(example = 82.5)]
@@ -157,7 +157,7 @@ pub struct PeakResponse {
 }
 
 /// One AIS level of a risk curve.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct RiskProbability {
     /// The injury level: "AIS<n>+" means an Abbreviated Injury Scale level of n or more.
     #[schema(example = "AIS3+")]
@@ -168,7 +168,7 @@ pub struct RiskProbability {
 }
 
 /// A published head-injury risk curve evaluated at this pulse's HIC.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct RiskCurveResponse {
     /// Name of the curve.
     #[schema(example = "Prasad-Mertz logistic")]
@@ -187,7 +187,7 @@ pub struct RiskCurveResponse {
 }
 
 /// Head injury criteria of one acceleration pulse.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct CriteriaResponse {
     /// HIC over windows of at most 15 ms (exactly 15 ms included), exact on the
     /// piecewise-linear interpolant of the samples (or on the model's continuous force).
@@ -207,7 +207,7 @@ pub struct CriteriaResponse {
 }
 
 /// The filter that was applied before the criteria.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct FilterResponse {
     /// SAE J211 channel frequency class (Hz). Range: 60, 180, 600 or 1000.
     #[schema(example = 1000)]
@@ -220,7 +220,7 @@ pub struct FilterResponse {
 }
 
 /// The answer of `POST /severity`.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct SeverityResponse {
     /// Number of samples the criteria were computed on (1, a count). Range: >= 2.
     #[schema(minimum = 2, example = 1001)]
@@ -233,7 +233,7 @@ pub struct SeverityResponse {
 }
 
 /// Arrival of the head's wave fronts at the point opposite the contact.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct AntipodeArrivalResponse {
     /// pi R1 / G1: the quasi-longitudinal front reaches the antipode of the contact (s).
     /// Range: > 0.
@@ -247,7 +247,7 @@ pub struct AntipodeArrivalResponse {
 /// Severity figures of the model's own contact pulse. The model covers the shock-interaction
 /// stage of the impact only (for skull-like stiffnesses it lasts microseconds), so these
 /// figures describe that stage, not the whole motion of the head.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct ImpactSeverity {
     /// The head mass used (kg): the request's `head_mass`, 4.5 by default. Range: > 0.
     #[schema(exclusive_minimum = 0.0, example = 4.5)]

@@ -105,8 +105,10 @@ impl ImpactCase {
         &self.output
     }
     /// The canonical key as a stream of words, without allocating: the scenario's 17 numbers,
-    /// the head mass, then the output options behind a tag (0: grid, 1: times).
-    fn key_parts(&self) -> impl Iterator<Item = u64> + '_ {
+    /// the head mass, then the output options behind a tag (0: grid, 1: times). The same
+    /// parameter set gives the same words in every process, which is what a cache shared by
+    /// several processes (Redis) hashes.
+    pub fn key_words(&self) -> impl Iterator<Item = u64> + '_ {
         let (tag, grid, times): (u64, [u64; 2], &[f64]) = match &self.output {
             OutputSpec::Grid { samples, t_end } => (
                 0,
@@ -125,13 +127,13 @@ impl ImpactCase {
 
 impl PartialEq for ImpactCase {
     fn eq(&self, other: &Self) -> bool {
-        self.key_parts().eq(other.key_parts())
+        self.key_words().eq(other.key_words())
     }
 }
 impl Eq for ImpactCase {}
 impl Hash for ImpactCase {
     fn hash<H: Hasher>(&self, state: &mut H) {
-        for part in self.key_parts() {
+        for part in self.key_words() {
             state.write_u64(part);
         }
     }
