@@ -14,6 +14,7 @@ mod operations;
 mod overload;
 mod plots;
 mod readme;
+mod redis;
 mod roots;
 mod severity;
 mod shutdown;
