@@ -568,7 +568,12 @@ mod tests {
         .unwrap();
         assert_eq!(s.redis_url(), Some("redis://redis:6379/0"));
         assert_eq!(s.redis_timeout(), Duration::from_millis(20));
-        for bad in ["localhost:6379", "http://redis:6379", "redis://", "rediss://redis:6379"] {
+        for bad in [
+            "localhost:6379",
+            "http://redis:6379",
+            "redis://",
+            "rediss://redis:6379",
+        ] {
             let e = Settings::load(None, env(&[("HEAD_IMPACT_CACHE__REDIS_URL", bad)]))
                 .unwrap_err()
                 .to_string();

@@ -75,6 +75,58 @@ pub fn with_cache_status(mut response: Response, tier: Tier) -> Response {
     response
 }
 
+/// Redis values larger than this are parsed on the blocking pool.
+const PARSE_INLINE_BYTES: usize = 64 * 1024;
+const TAG_SOLVED: u8 = b'S';
+const TAG_REFUSED: u8 = b'R';
+
+/// An answer as stored in Redis: a tag byte and the exact bytes it is served with, `S` and the
+/// 200 body of POST /impact (parsed back into its typed form on a hit, for SVG, CSV and
+/// sweeps), or `R` and the refusal's explanation.
+fn encode(answer: &Answer) -> Vec<u8> {
+    let (tag, bytes) = match answer {
+        Answer::Solved(solved) => (TAG_SOLVED, solved.body.as_ref()),
+        Answer::Refused(detail) => (TAG_REFUSED, detail.as_bytes()),
+    };
+    let mut value = Vec::with_capacity(1 + bytes.len());
+    value.push(tag);
+    value.extend_from_slice(bytes);
+    value
+}
+
+/// The answer stored as `value`; `None` if it is not one this release wrote.
+fn decode(value: Bytes) -> Option<Answer> {
+    match *value.first()? {
+        TAG_SOLVED => {
+            let body = value.slice(1..);
+            let response: ImpactResponse = serde_json::from_slice(&body).ok()?;
+            Some(Answer::Solved(Arc::new(Solved { response, body })))
+        }
+        TAG_REFUSED => std::str::from_utf8(&value[1..])
+            .ok()
+            .map(|text| Answer::Refused(Arc::from(text))),
+        _ => None,
+    }
+}
+
+/// [`decode`], on the blocking pool for a large value.
+async fn decode_off_the_workers(value: Bytes) -> Option<Answer> {
+    if value.len() <= PARSE_INLINE_BYTES {
+        return decode(value);
+    }
+    tokio::task::spawn_blocking(move || decode(value))
+        .await
+        .ok()
+        .flatten()
+}
+
+/// The answer of a value Redis returned (counted as a hit, or as an error if unusable).
+async fn redis_answer(redis: &RedisTier, value: Option<Bytes>) -> Option<Answer> {
+    let answer = decode_off_the_workers(value?).await;
+    redis.found(answer.is_some());
+    answer
+}
+
 /// A failure to produce an [`Answer`] at all (a bug: a panic in the solver, ...).
 #[derive(Debug, Clone, thiserror::Error)]
 #[error("{0}")]
@@ -201,14 +253,14 @@ impl ResponseCache {
             .entry(key)
             .or_try_insert_with(async {
                 if let Some(redis) = &self.redis {
-                    if let Some(answer) = redis.get(&lookup_key).await {
+                    if let Some(answer) = redis_answer(redis, redis.get(&lookup_key).await).await {
                         from_redis.store(true, std::sync::atomic::Ordering::Relaxed);
                         return Ok(answer);
                     }
                 }
                 let answer = compute.await?;
                 if let Some(redis) = &self.redis {
-                    redis.put(&lookup_key, &answer);
+                    redis.put(&lookup_key, || encode(&answer));
                 }
                 Ok(answer)
             })
@@ -237,8 +289,8 @@ impl ResponseCache {
             return found;
         }
         let cases: Vec<&ImpactCase> = missing.iter().map(|&i| keys[i].as_ref()).collect();
-        for (i, answer) in missing.into_iter().zip(redis.get_many(&cases).await) {
-            if let Some(answer) = answer {
+        for (i, value) in missing.into_iter().zip(redis.get_many(&cases).await) {
+            if let Some(answer) = redis_answer(redis, value).await {
                 self.cache.insert(keys[i].clone(), answer.clone()).await;
                 found[i] = Some((answer, Tier::Redis));
             }
@@ -256,7 +308,7 @@ impl ResponseCache {
     /// in memory and, without waiting, in Redis.
     pub async fn insert(&self, key: Arc<ImpactCase>, answer: Answer) {
         if let Some(redis) = &self.redis {
-            redis.put(&key, &answer);
+            redis.put(&key, || encode(&answer));
         }
         self.cache.insert(key, answer).await;
     }
@@ -269,5 +321,45 @@ impl ResponseCache {
             weighted_bytes: self.cache.weighted_size(),
             capacity_bytes: self.capacity,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contract::{Contract, ImpactRequest, Limits};
+
+    /// Case 0 of the reference file.
+    fn reference_case() -> ImpactCase {
+        let cases: serde_json::Value =
+            serde_json::from_str(include_str!("../../tests/data/impact_cases.json")).unwrap();
+        let body = cases["cases"][0]["request"].to_string();
+        let contract = Contract::new(Limits::default());
+        ImpactRequest::from_json_slice(body.as_bytes(), &contract.validator).unwrap()
+    }
+
+    #[test]
+    fn a_stored_answer_decodes_to_the_same_bytes_and_typed_answer() {
+        let request = reference_case();
+        let response = crate::service::impact(&request).unwrap();
+        let body = Bytes::from(serde_json::to_vec(&response).unwrap());
+        let stored = encode(&Answer::Solved(Arc::new(Solved {
+            response: response.clone(),
+            body: body.clone(),
+        })));
+        match decode(stored.into()) {
+            Some(Answer::Solved(solved)) => {
+                assert_eq!(solved.body, body);
+                assert_eq!(solved.response, response);
+            }
+            other => panic!("{other:?}"),
+        }
+        match decode(encode(&Answer::Refused(Arc::from("no root"))).into()) {
+            Some(Answer::Refused(text)) => assert_eq!(&*text, "no root"),
+            other => panic!("{other:?}"),
+        }
+        assert!(decode(Bytes::from_static(b"Snot json")).is_none());
+        assert!(decode(Bytes::new()).is_none());
+        assert!(decode(Bytes::from_static(b"X{}")).is_none());
     }
 }

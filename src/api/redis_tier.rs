@@ -17,13 +17,10 @@
 //!   no client waits for one.
 //!
 //! Keys are `head-impact:<crate version>:impact:<SHA-256 of the canonical parameter words>`: a
-//! new release never serves an older solver's answer. A value is a tag byte and the exact bytes
-//! the solver's answer was served with: `S` and the 200 body of POST /impact (parsed back into
-//! its typed form on a hit, for SVG, CSV and sweeps), or `R` and the refusal's explanation.
+//! new release never serves an older solver's answer. Values are bytes to this tier; what they
+//! hold is the cache's business ([`super::cache`]).
 
-use super::cache::{Answer, Solved};
 use super::metrics::Metrics;
-use crate::contract::answer::ImpactResponse;
 use crate::domain::ImpactCase;
 use bytes::Bytes;
 use redis::aio::MultiplexedConnection;
@@ -44,11 +41,6 @@ pub const MAX_BACKOFF: Duration = Duration::from_secs(2);
 pub const MAX_PENDING_WRITES: usize = 256;
 /// Most keys asked for in one MGET (a batch looks its misses up in groups of this many).
 const KEYS_PER_MGET: usize = 64;
-/// Values larger than this are parsed on the blocking pool.
-const PARSE_INLINE_BYTES: usize = 64 * 1024;
-
-const TAG_SOLVED: u8 = b'S';
-const TAG_REFUSED: u8 = b'R';
 
 /// The Redis key of `case` for the release `version`.
 pub fn redis_key(version: &str, case: &ImpactCase) -> String {
@@ -62,45 +54,6 @@ pub fn redis_key(version: &str, case: &ImpactCase) -> String {
         key.push_str(&format!("{byte:02x}"));
     }
     key
-}
-
-/// An answer as stored in Redis.
-fn encode(answer: &Answer) -> Vec<u8> {
-    let (tag, bytes) = match answer {
-        Answer::Solved(solved) => (TAG_SOLVED, solved.body.as_ref()),
-        Answer::Refused(detail) => (TAG_REFUSED, detail.as_bytes()),
-    };
-    let mut value = Vec::with_capacity(1 + bytes.len());
-    value.push(tag);
-    value.extend_from_slice(bytes);
-    value
-}
-
-/// The answer stored as `value`; `None` if it is not one this release wrote.
-fn decode(value: Vec<u8>) -> Option<Answer> {
-    let value = Bytes::from(value);
-    match value.first()? {
-        &TAG_SOLVED => {
-            let body = value.slice(1..);
-            let response: ImpactResponse = serde_json::from_slice(&body).ok()?;
-            Some(Answer::Solved(Arc::new(Solved { response, body })))
-        }
-        &TAG_REFUSED => std::str::from_utf8(&value[1..])
-            .ok()
-            .map(|text| Answer::Refused(Arc::from(text))),
-        _ => None,
-    }
-}
-
-/// [`decode`], on the blocking pool for a large value.
-async fn decode_off_the_workers(value: Vec<u8>) -> Option<Answer> {
-    if value.len() <= PARSE_INLINE_BYTES {
-        return decode(value);
-    }
-    tokio::task::spawn_blocking(move || decode(value))
-        .await
-        .ok()
-        .flatten()
 }
 
 /// Whether an operation may go to Redis now.
@@ -253,8 +206,9 @@ impl RedisTier {
         redis_key(self.inner.version, case)
     }
 
-    /// The stored answer of `case`, if Redis has one and answers in time.
-    pub async fn get(&self, case: &ImpactCase) -> Option<Answer> {
+    /// The stored value of `case`, if Redis has one and answers in time (a miss is counted
+    /// here; the caller says with [`RedisTier::found`] whether the value was usable).
+    pub async fn get(&self, case: &ImpactCase) -> Option<Bytes> {
         let key = self.key(case);
         let value = self
             .inner
@@ -265,12 +219,12 @@ impl RedisTier {
                     .await
             })
             .await?;
-        self.inner.found(value).await
+        self.inner.present(value)
     }
 
-    /// The stored answers of `cases`, in order (`None` for each one Redis has not, or could
-    /// not give in time).
-    pub async fn get_many(&self, cases: &[&ImpactCase]) -> Vec<Option<Answer>> {
+    /// The stored values of `cases`, in order (`None` for each one Redis has not, or could
+    /// not give in time), as [`RedisTier::get`].
+    pub async fn get_many(&self, cases: &[&ImpactCase]) -> Vec<Option<Bytes>> {
         let mut answers = Vec::with_capacity(cases.len());
         for group in cases.chunks(KEYS_PER_MGET) {
             let keys: Vec<String> = group.iter().map(|case| self.key(case)).collect();
@@ -285,9 +239,7 @@ impl RedisTier {
                 .await;
             match values {
                 Some(values) if values.len() == group.len() => {
-                    for value in values {
-                        answers.push(self.inner.found(value).await);
-                    }
+                    answers.extend(values.into_iter().map(|v| self.inner.present(v)));
                 }
                 _ => answers.extend(group.iter().map(|_| None)),
             }
@@ -295,14 +247,26 @@ impl RedisTier {
         answers
     }
 
-    /// Writes `answer` for `case` in a spawned task (skipped when [`MAX_PENDING_WRITES`] are
-    /// in flight or the circuit is open); the caller does not wait.
-    pub fn put(&self, case: &ImpactCase, answer: &Answer) {
+    /// Counts a value [`RedisTier::get`] returned: a hit if the cache could use it, an error
+    /// if not (a value this release did not write).
+    pub fn found(&self, usable: bool) {
+        if usable {
+            self.inner.metrics.redis_hit();
+        } else {
+            tracing::warn!("a Redis value of this release's key space is not an answer");
+            self.inner.metrics.redis_error();
+        }
+    }
+
+    /// Writes `value` for `case` in a spawned task (skipped when [`MAX_PENDING_WRITES`] are
+    /// in flight or the circuit is open); the caller does not wait. `value` is made only
+    /// when the write goes ahead.
+    pub fn put(&self, case: &ImpactCase, value: impl FnOnce() -> Vec<u8>) {
         let Ok(permit) = self.inner.writes.clone().try_acquire_owned() else {
             self.inner.metrics.redis_skipped();
             return;
         };
-        let (key, value) = (self.key(case), encode(answer));
+        let (key, value) = (self.key(case), value());
         let inner = self.inner.clone();
         tokio::spawn(async move {
             let _permit = permit;
@@ -322,23 +286,12 @@ impl RedisTier {
 }
 
 impl TierInner {
-    /// Counts a lookup's outcome and decodes its value.
-    async fn found(&self, value: Option<Vec<u8>>) -> Option<Answer> {
-        let Some(value) = value else {
+    /// Counts a lookup that found nothing; the value of one that did.
+    fn present(&self, value: Option<Vec<u8>>) -> Option<Bytes> {
+        if value.is_none() {
             self.metrics.redis_miss();
-            return None;
-        };
-        match decode_off_the_workers(value).await {
-            Some(answer) => {
-                self.metrics.redis_hit();
-                Some(answer)
-            }
-            None => {
-                tracing::warn!("a Redis value of this release's key space is not an answer");
-                self.metrics.redis_error();
-                None
-            }
         }
+        value.map(Bytes::from)
     }
 
     /// Runs `operation` on the connection, within the timeout and through the breaker; `None`
@@ -437,16 +390,27 @@ mod tests {
         ImpactRequest::from_json_slice(body.as_bytes(), &contract.validator).unwrap()
     }
 
-    const BODY: &str = r#"{"head":{"radius":0.08,"thickness":0.007,"density":1900,"youngs_modulus":6.5e9,"poisson_ratio":0.22,"velocity":0},
-        "impactor":{"radius":0.08,"thickness":0.007,"density":1900,"youngs_modulus":6.5e9,"poisson_ratio":0.22,"velocity":3},
-        "contact":{"radius":0.012,"e0":5.025e9,"e_inf":5.69e9,"gamma":0.6,"tau_eps":1e-6}}"#;
+    /// Case 0 of the reference file, compact JSON.
+    fn reference_body() -> String {
+        let cases: serde_json::Value =
+            serde_json::from_str(include_str!("../../tests/data/impact_cases.json")).unwrap();
+        cases["cases"][0]["request"].to_string()
+    }
 
     #[test]
     fn the_key_is_the_parameter_set_and_the_release() {
-        let a = case(BODY);
-        let same = case(&BODY.replace("1900", "1.9e3").replace("\"velocity\":0", "\"velocity\":-0.0"));
-        let other = case(&BODY.replace("\"velocity\":3", "\"velocity\":3.000001"));
-        let times = case(&BODY.replacen('{', r#"{"output":{"times":[1e-7]},"#, 1));
+        let body = reference_body();
+        let a = case(&body);
+        let mut request: serde_json::Value = serde_json::from_str(&body).unwrap();
+        // Equal by value: the same key.
+        request["head"]["density"] = serde_json::json!(1.9e3);
+        request["head"]["velocity"] = serde_json::json!(-0.0);
+        let same = case(&request.to_string());
+        request["impactor"]["velocity"] = serde_json::json!(3.000001);
+        let other = case(&request.to_string());
+        let mut request: serde_json::Value = serde_json::from_str(&body).unwrap();
+        request["output"] = serde_json::json!({ "times": [1e-7] });
+        let times = case(&request.to_string());
         let key = redis_key("0.1.0", &a);
         assert_eq!(key, redis_key("0.1.0", &same));
         assert!(key.starts_with("head-impact:0.1.0:impact:"), "{key}");
@@ -459,31 +423,6 @@ mod tests {
             redis_key("0.1.1", &a).rsplit(':').next(),
             key.rsplit(':').next()
         );
-    }
-
-    #[test]
-    fn a_stored_answer_decodes_to_the_same_bytes_and_typed_answer() {
-        let request = case(BODY);
-        let response = crate::service::impact(&request).unwrap();
-        let body = Bytes::from(serde_json::to_vec(&response).unwrap());
-        let stored = encode(&Answer::Solved(Arc::new(Solved {
-            response: response.clone(),
-            body: body.clone(),
-        })));
-        match decode(stored) {
-            Some(Answer::Solved(solved)) => {
-                assert_eq!(solved.body, body);
-                assert_eq!(solved.response, response);
-            }
-            other => panic!("{other:?}"),
-        }
-        match decode(encode(&Answer::Refused(Arc::from("no root")))) {
-            Some(Answer::Refused(text)) => assert_eq!(&*text, "no root"),
-            other => panic!("{other:?}"),
-        }
-        assert!(decode(b"Snot json".to_vec()).is_none());
-        assert!(decode(Vec::new()).is_none());
-        assert!(decode(b"X{}".to_vec()).is_none());
     }
 
     #[test]

@@ -166,13 +166,19 @@ async fn the_batch_shares_the_impact_cache() {
     // ... a repeated batch is all hits, with the same bytes ...
     let first = first.bytes().await.unwrap();
     let second = app.post_batch(body, None).await;
-    assert_eq!(second.headers()["cache-status"], "head-impact; hit; detail=memory");
+    assert_eq!(
+        second.headers()["cache-status"],
+        "head-impact; hit; detail=memory"
+    );
     assert_eq!(second.bytes().await.unwrap(), first);
     assert_eq!(app.metric(RUNS).await, 2.0);
     assert_eq!(app.metric(HITS).await, 4.0);
     // ... and a batch answer serves /impact.
     let single = app.post_impact(case_body(1)).await;
-    assert_eq!(single.headers()["cache-status"], "head-impact; hit; detail=memory");
+    assert_eq!(
+        single.headers()["cache-status"],
+        "head-impact; hit; detail=memory"
+    );
 }
 
 #[tokio::test]

@@ -14,7 +14,10 @@ async fn a_repeat_is_a_hit_with_the_same_bytes() {
     assert_eq!(first.headers()["cache-status"], "head-impact; fwd=miss");
     let first = first.bytes().await.unwrap();
     let second = app.post_impact(case_body(0)).await;
-    assert_eq!(second.headers()["cache-status"], "head-impact; hit; detail=memory");
+    assert_eq!(
+        second.headers()["cache-status"],
+        "head-impact; hit; detail=memory"
+    );
     assert_eq!(second.bytes().await.unwrap(), first);
     assert_eq!(app.metric(RUNS).await, 1.0);
 }
@@ -35,12 +38,18 @@ async fn a_reordered_reformatted_body_is_the_same_key() {
     }"#;
     let response = app.post_impact(reformatted).await;
     assert_eq!(response.status(), 200);
-    assert_eq!(response.headers()["cache-status"], "head-impact; hit; detail=memory");
+    assert_eq!(
+        response.headers()["cache-status"],
+        "head-impact; hit; detail=memory"
+    );
     assert_eq!(response.bytes().await.unwrap(), compact);
     // An explicit default output is the same parameter set too.
     let explicit = edited_case(|r| r["output"] = json!({ "samples": 256 }));
     let response = app.post_impact(explicit).await;
-    assert_eq!(response.headers()["cache-status"], "head-impact; hit; detail=memory");
+    assert_eq!(
+        response.headers()["cache-status"],
+        "head-impact; hit; detail=memory"
+    );
     assert_eq!(app.metric(RUNS).await, 1.0);
     assert_eq!(app.metric("head_impact_cache_hits_total").await, 2.0);
     assert_eq!(app.metric("head_impact_cache_misses_total").await, 1.0);
@@ -114,7 +123,10 @@ async fn entries_expire_after_the_ttl() {
     let app = spawn_app_with(|s| s.cache.ttl_seconds = 1).await;
     app.post_impact(case_body(2)).await;
     let soon = app.post_impact(case_body(2)).await;
-    assert_eq!(soon.headers()["cache-status"], "head-impact; hit; detail=memory");
+    assert_eq!(
+        soon.headers()["cache-status"],
+        "head-impact; hit; detail=memory"
+    );
     tokio::time::sleep(Duration::from_millis(1300)).await;
     let later = app.post_impact(case_body(2)).await;
     assert_eq!(later.headers()["cache-status"], "head-impact; fwd=miss");

@@ -148,7 +148,10 @@ async fn the_csv_rows_are_the_json_history_exactly() {
         response.headers()["content-type"],
         "text/csv; charset=utf-8; header=present"
     );
-    assert_eq!(response.headers()["cache-status"], "head-impact; hit; detail=memory");
+    assert_eq!(
+        response.headers()["cache-status"],
+        "head-impact; hit; detail=memory"
+    );
     let text = response.text().await.unwrap();
     assert!(text.ends_with("\r\n"));
     let mut lines = text.split("\r\n");
@@ -277,14 +280,23 @@ async fn a_repeat_plot_is_a_cache_hit_and_does_not_solve_again() {
     assert_eq!(first.headers()["cache-status"], "head-impact; fwd=miss");
     let first = first.bytes().await.unwrap();
     let second = app.post_accepting("/impact", &case_body(2), SVG).await;
-    assert_eq!(second.headers()["cache-status"], "head-impact; hit; detail=memory");
+    assert_eq!(
+        second.headers()["cache-status"],
+        "head-impact; hit; detail=memory"
+    );
     assert_eq!(second.bytes().await.unwrap(), first, "the same plot");
     let json = app.post_impact(case_body(2)).await;
-    assert_eq!(json.headers()["cache-status"], "head-impact; hit; detail=memory");
+    assert_eq!(
+        json.headers()["cache-status"],
+        "head-impact; hit; detail=memory"
+    );
     let csv = app
         .post_accepting("/impact", &case_body(2), "text/csv")
         .await;
-    assert_eq!(csv.headers()["cache-status"], "head-impact; hit; detail=memory");
+    assert_eq!(
+        csv.headers()["cache-status"],
+        "head-impact; hit; detail=memory"
+    );
     assert_eq!(app.metric(RUNS).await, 1.0, "one solve for all four");
 }
 

@@ -44,10 +44,8 @@ struct RedisServer {
 impl RedisServer {
     fn start() -> Self {
         let port = free_port();
-        let dir = std::env::temp_dir().join(format!(
-            "head-impact-redis-{}-{port}",
-            std::process::id()
-        ));
+        let dir =
+            std::env::temp_dir().join(format!("head-impact-redis-{}-{port}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let mut server = Self {
             child: None,
@@ -75,7 +73,10 @@ impl RedisServer {
         self.child = Some(child);
         let started = Instant::now();
         while self.command(&["PING"]).as_deref() != Some("+PONG") {
-            assert!(started.elapsed() < Duration::from_secs(10), "redis-server never up");
+            assert!(
+                started.elapsed() < Duration::from_secs(10),
+                "redis-server never up"
+            );
             std::thread::sleep(Duration::from_millis(20));
         }
     }
@@ -296,7 +297,10 @@ async fn redis_killed_under_load_fails_no_request() {
     }
     assert!(failures.is_empty(), "failed requests: {failures:?}");
     assert!(answered.load(Ordering::Relaxed) == CLIENTS * EACH);
-    assert!(hits_before_kill > 0.0, "Redis answered before it was killed");
+    assert!(
+        hits_before_kill > 0.0,
+        "Redis answered before it was killed"
+    );
     assert_eq!(errors_before_kill, 0.0);
     assert!(app.metric(ERRORS).await > 0.0, "the failures were counted");
     // Every request after the kill was solved.
@@ -356,7 +360,10 @@ async fn a_refusing_redis_is_a_miss_and_is_left_alone_after_a_few_failures() {
     let (errors, skipped) = (app.metric(ERRORS).await, app.metric(SKIPPED).await);
     assert!(errors >= 3.0, "errors {errors}");
     // Each request looks up and writes: 40 operations, most of them never tried.
-    assert!(errors < REQUESTS as f64, "errors {errors}, skipped {skipped}");
+    assert!(
+        errors < REQUESTS as f64,
+        "errors {errors}, skipped {skipped}"
+    );
     assert!(skipped > 0.0, "skipped {skipped}");
     assert_eq!(app.metric(HITS).await, 0.0);
 }

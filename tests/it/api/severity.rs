@@ -130,7 +130,10 @@ async fn head_mass_scales_the_block_and_is_part_of_the_cache_key() {
     // 4.5 given explicitly is the default: the same cache entry.
     request["head_mass"] = json!(4.5);
     let response = app.post_impact(request.to_string()).await;
-    assert_eq!(response.headers()["cache-status"], "head-impact; hit; detail=memory");
+    assert_eq!(
+        response.headers()["cache-status"],
+        "head-impact; hit; detail=memory"
+    );
     for bad in [json!(0.0), json!(-4.5), json!("heavy")] {
         request["head_mass"] = bad.clone();
         let problem = assert_problem(app.post_impact(request.to_string()).await, 422).await;

@@ -143,12 +143,18 @@ async fn repeated_points_are_cache_hits() {
     assert_eq!(app.metric("head_impact_solver_runs_total").await, 2.0);
     let first = first.bytes().await.unwrap();
     let second = app.post_sweep(&body).await;
-    assert_eq!(second.headers()["cache-status"], "head-impact; hit; detail=memory");
+    assert_eq!(
+        second.headers()["cache-status"],
+        "head-impact; hit; detail=memory"
+    );
     assert_eq!(second.bytes().await.unwrap(), first);
     assert_eq!(app.metric("head_impact_solver_runs_total").await, 2.0);
     // The base itself (head_mass 4.5) is now an /impact hit.
     let single = app.post_impact(base().to_string()).await;
-    assert_eq!(single.headers()["cache-status"], "head-impact; hit; detail=memory");
+    assert_eq!(
+        single.headers()["cache-status"],
+        "head-impact; hit; detail=memory"
+    );
 }
 
 /// The paper's Fig. 7 parameter set (section 5): equal shells, rho = 1e3 kg/m^3,
