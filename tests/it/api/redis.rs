@@ -290,6 +290,8 @@ async fn redis_killed_under_load_fails_no_request() {
     }
     let hits_before_kill = app.metric(HITS).await;
     let errors_before_kill = app.metric(ERRORS).await;
+    let skipped_before_kill = app.metric(SKIPPED).await;
+    let answered_before_kill = answered.load(Ordering::Relaxed);
     redis.kill();
     let mut failures = Vec::new();
     for client in clients {
@@ -302,7 +304,14 @@ async fn redis_killed_under_load_fails_no_request() {
         "Redis answered before it was killed"
     );
     assert_eq!(errors_before_kill, 0.0);
-    assert!(app.metric(ERRORS).await > 0.0, "the failures were counted");
+    let errors = app.metric(ERRORS).await;
+    assert!(errors > 0.0, "the failures were counted");
+    eprintln!(
+        "{} requests, Redis killed after {answered_before_kill} answers, {hits_before_kill} \
+         Redis hits, {skipped_before_kill} skipped; {errors} Redis errors, {} skipped in all",
+        CLIENTS * EACH,
+        app.metric(SKIPPED).await
+    );
     // Every request after the kill was solved.
     let after = app.post_impact(bodies[0].clone()).await;
     assert_eq!(after.status(), 200);
@@ -335,6 +344,10 @@ async fn hits_resume_after_redis_restarts_on_the_same_port() {
         let response = app.post_impact(body.clone()).await;
         assert_eq!(response.status(), 200);
         if cache_status(&response) == REDIS {
+            eprintln!(
+                "Redis hits resumed {:?} after the restart",
+                started.elapsed()
+            );
             break;
         }
         assert!(
