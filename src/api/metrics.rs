@@ -360,7 +360,7 @@ impl Default for Metrics {
         );
         let redis_skipped = counter(
             "head_impact_redis_skipped",
-            "Redis operations not tried: circuit open after failures in a row, reconnect under way, or too many writes in flight",
+            "Redis operations not tried: circuit open after failures in a row, reconnect under way, too many writes in flight, or a value over 1 MiB",
         );
         registry.register(
             "head_impact_build",

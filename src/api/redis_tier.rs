@@ -14,7 +14,7 @@
 //!   not to every request;
 //! - a dropped connection is opened again by the next operation let through (one at a time);
 //! - writes run in spawned tasks, at most [`MAX_PENDING_WRITES`] at once (more are skipped), so
-//!   no client waits for one.
+//!   no client waits for one; values over [`MAX_VALUE_BYTES`] are not written.
 //!
 //! Keys are `head-impact:<crate version>:impact:<SHA-256 of the canonical parameter words>`: a
 //! new release never serves an older solver's answer. Values are bytes to this tier; what they
@@ -39,6 +39,9 @@ pub const FIRST_BACKOFF: Duration = Duration::from_millis(250);
 pub const MAX_BACKOFF: Duration = Duration::from_secs(2);
 /// Most writes in flight; a write beyond them is skipped.
 pub const MAX_PENDING_WRITES: usize = 256;
+/// Largest value written: bigger answers (about 20,000 samples and more) stay in memory only,
+/// so that no write holds the shared connection longer than a lookup may wait.
+pub const MAX_VALUE_BYTES: usize = 1 << 20;
 /// Most keys asked for in one MGET (a batch looks its misses up in groups of this many).
 const KEYS_PER_MGET: usize = 64;
 
@@ -259,14 +262,18 @@ impl RedisTier {
     }
 
     /// Writes `value` for `case` in a spawned task (skipped when [`MAX_PENDING_WRITES`] are
-    /// in flight or the circuit is open); the caller does not wait. `value` is made only
-    /// when the write goes ahead.
+    /// in flight, the value is over [`MAX_VALUE_BYTES`] or the circuit is open); the caller
+    /// does not wait. `value` is not made when no write may start.
     pub fn put(&self, case: &ImpactCase, value: impl FnOnce() -> Vec<u8>) {
         let Ok(permit) = self.inner.writes.clone().try_acquire_owned() else {
             self.inner.metrics.redis_skipped();
             return;
         };
         let (key, value) = (self.key(case), value());
+        if value.len() > MAX_VALUE_BYTES {
+            self.inner.metrics.redis_skipped();
+            return;
+        }
         let inner = self.inner.clone();
         tokio::spawn(async move {
             let _permit = permit;

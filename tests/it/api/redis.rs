@@ -106,16 +106,20 @@ impl RedisServer {
         Some(line.trim_end().to_owned())
     }
 
+    /// Number of keys now (0 if Redis does not answer).
+    fn keys(&self) -> u64 {
+        self.command(&["DBSIZE"])
+            .and_then(|reply| reply.strip_prefix(':').map(str::to_owned))
+            .and_then(|n| n.parse().ok())
+            .unwrap_or(0)
+    }
+
     /// Number of keys, waiting up to 10 s for at least `at_least` (the service writes in the
     /// background).
     fn wait_for_keys(&self, at_least: u64) -> u64 {
         let started = Instant::now();
         loop {
-            let keys: u64 = self
-                .command(&["DBSIZE"])
-                .and_then(|reply| reply.strip_prefix(':').map(str::to_owned))
-                .and_then(|n| n.parse().ok())
-                .unwrap_or(0);
+            let keys = self.keys();
             if keys >= at_least || started.elapsed() > Duration::from_secs(10) {
                 return keys;
             }
@@ -235,6 +239,15 @@ async fn two_replicas_share_one_redis() {
     let batch = batch.bytes().await.unwrap();
     let expected = [b"[{\"index\":0,\"result\":".as_slice(), &single, b"}]"].concat();
     assert_eq!(batch, expected);
+
+    // An answer over 1 MiB stays in memory only.
+    let large = edited_case(|r| r["output"] = json!({ "samples": 30000 }));
+    let large = a.post("/impact", &large).await;
+    assert_eq!(large.status(), 200);
+    assert!(large.bytes().await.unwrap().len() > 1 << 20);
+    // Time for a write, had one been started.
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    assert_eq!(redis.keys(), 2, "no large value was written");
 
     let metrics = reqwest::get(format!("{}/metrics", b.base))
         .await
