@@ -338,8 +338,10 @@ impl TierInner {
             }
             Ok(Err(e)) => {
                 tracing::debug!(error = %e, "Redis operation failed");
-                // The next operation opens a new connection.
-                *self.connection.write().unwrap_or_else(|e| e.into_inner()) = None;
+                if e.is_io_error() || e.is_connection_dropped() || e.is_unrecoverable_error() {
+                    // The next operation opens a new connection.
+                    *self.connection.write().unwrap_or_else(|e| e.into_inner()) = None;
+                }
                 self.metrics.redis_error();
                 self.breaker.failed(probe);
                 None
