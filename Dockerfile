@@ -1,5 +1,5 @@
 # Build:  docker build -t head-impact .
-# Run:    docker run -p 8080:8080 head-impact
+# Run:    docker run --read-only --cap-drop ALL -p 8080:8080 head-impact
 # Stop:   docker stop -t 35 <container>   (a request may take server.request_timeout_ms, 30 s by
 #         default; Docker's default grace of 10 s would cut it. Keep the grace above the timeout.)
 

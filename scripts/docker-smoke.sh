@@ -12,8 +12,9 @@
 #                             machine's CA bundle, so cargo inside `docker build` reaches the
 #                             crate registry.
 # Then `docker build` of the Dockerfile as it is, and a container started with `--read-only
-# --cap-drop ALL` on the host's network (no bridge, no iptables: dockerd runs with
-# --bridge=none; the server listens on a free loopback port). Checks:
+# --cap-drop ALL` and the memory, CPU and cache of deploy/k8s/deployment.yaml, on the host's
+# network (no bridge, no iptables: dockerd runs with --bridge=none; the server listens on a free
+# loopback port, so all the traffic stays on loopback). Checks:
 #   1. GET /health answers 200;
 #   2. README's curl example (the same README markers as tests/it/api/readme.rs: the first ```sh
 #      block with `curl` and `/impact`, its `-d '...'` body, the ```json excerpt after it) is
@@ -28,13 +29,15 @@
 #      exits 0 and the container's exit code is 0.
 # Everything is removed on exit, success or not: containers, images, the engine (dockerd and its
 # containerd, stopped), its socket, data root and exec root. Bounded by DOCKER_SMOKE_TIMEOUT
-# (900 s); any failure exits non-zero. Prints the timings and the image size.
+# (1200 s); any failure exits non-zero. Prints the timings and the image size.
 #
-#   scripts/docker-smoke.sh              # as .ci/run runs it (root: apt-get, dockerd)
+#   scripts/docker-smoke.sh                            # as .ci/run runs it (root: apt-get, dockerd)
+#   DOCKER_SMOKE_REBUILD=1 scripts/docker-smoke.sh     # also times a rebuild after a one-line edit
+#   DOCKER_SMOKE_STOP_GRACE=10 scripts/docker-smoke.sh # Docker's default grace: check 6 must fail
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-budget="${DOCKER_SMOKE_TIMEOUT:-900}"
+budget="${DOCKER_SMOKE_TIMEOUT:-1200}"
 if [ -z "${DOCKER_SMOKE_BOUNDED:-}" ]; then
   # timeout signals the whole process group (docker build included), then this script's EXIT
   # trap cleans up; --kill-after bounds the cleanup too. dockerd runs in a session of its own.
@@ -88,7 +91,7 @@ cleanup() {
   fi
   if [ -n "$dockerd_pid" ] && kill -0 "$dockerd_pid" 2>/dev/null; then
     docker rm --force "$container" >/dev/null 2>&1 || true
-    docker rmi --force "$tag" rust:1.95-slim-bookworm debian:bookworm-slim >/dev/null 2>&1 || true
+    docker rmi --force "$tag" "$tag-edited" rust:1.95-slim-bookworm debian:bookworm-slim >/dev/null 2>&1 || true
     local containerd_pid
     containerd_pid="$(cat "$work/exec/containerd/containerd.pid" 2>/dev/null || true)"
     kill -TERM "$dockerd_pid" 2>/dev/null || true
@@ -189,12 +192,38 @@ size_bytes="$(docker image inspect --format '{{.Size}}' "$tag")"
 say "image $tag: $((size_bytes / 1000000)) MB ($size_bytes bytes)"
 phase "docker build"
 
+# By hand (DOCKER_SMOKE_REBUILD=1): the rebuild after a one-line edit of src/main.rs, in a copy of
+# the build context; the dependency layer must come from the cache and cargo compile one crate.
+if [ -n "${DOCKER_SMOKE_REBUILD:-}" ]; then
+  edited="$work/edited-context"
+  mkdir -p "$edited"
+  cp -a Cargo.toml Cargo.lock assets benches config src Dockerfile .dockerignore "$edited/"
+  printf '// docker-smoke: a one-line edit\n' >>"$edited/src/main.rs"
+  rebuild_start=$SECONDS
+  docker build --network host -t "$tag-edited" "$edited" >"$work/rebuild.log" 2>&1 ||
+    fail "the rebuild: $(tail -n 30 "$work/rebuild.log")"
+  rebuild_took=$((SECONDS - rebuild_start))
+  say "rebuild after a one-line edit of src/main.rs: $rebuild_took s"
+  # The legacy builder colours the build's stderr (cargo's lines) red.
+  sed -i 's/\x1b\[[0-9;]*m//g' "$work/rebuild.log"
+  grep -A 1 'RUN mkdir -p src benches' "$work/rebuild.log" | grep -q 'Using cache' ||
+    fail "the rebuild did not take the dependencies from the cache: $(head -n 40 "$work/rebuild.log")"
+  compiled="$(grep -c '^ *Compiling ' "$work/rebuild.log" || true)"
+  [ "$compiled" = 1 ] || fail "the rebuild compiled $compiled crates: $(grep 'Compiling' "$work/rebuild.log")"
+  say "rebuild: the dependencies from the cache, 1 crate compiled ($(grep -m 1 'Finished' "$work/rebuild.log" | sed 's/^ *//'))"
+  docker rmi "$tag-edited" >/dev/null
+  rm -rf "$edited"
+  phase_start=$SECONDS
+fi
+
 # --- Run it as production would ------------------------------------------------------------------
 port="$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')"
 base="http://127.0.0.1:$port"
 docker run --detach --name "$container" --network host \
   --read-only --cap-drop ALL --security-opt no-new-privileges \
+  --memory 192m --memory-swap 192m --cpus 2 \
   --env "HEAD_IMPACT_SERVER__BIND=127.0.0.1:$port" \
+  --env HEAD_IMPACT_CACHE__MAX_BYTES=67108864 \
   "$tag" >/dev/null
 
 for _ in $(seq 1 60); do
@@ -276,7 +305,7 @@ say "5. logs: $(printf '%s\n' "$logs" | wc -l) lines, no ANSI escape codes"
 
 # A request slower than Docker's default grace (its body dribbles in over 14 s), then a stop in
 # its middle: with `-t 35` the server answers it and exits 0; with the default 10 s it is killed.
-grace=35
+grace="${DOCKER_SMOKE_STOP_GRACE:-35}"
 python3 - "$port" "$work/body.json" >"$work/slow.out" 2>&1 <<'EOF' &
 import socket, sys, time
 port, body = int(sys.argv[1]), open(sys.argv[2], "rb").read()
@@ -296,12 +325,17 @@ EOF
 slow_pid=$!
 sleep 2
 stop_start=$SECONDS
-docker stop -t "$grace" "$container" >/dev/null || fail "docker stop -t $grace exited $?"
+stop_status=0
+docker stop -t "$grace" "$container" >/dev/null || stop_status=$?
 stop_took=$((SECONDS - stop_start))
-wait "$slow_pid" || fail "the slow request: $(cat "$work/slow.out")"
-grep -q '^HTTP/1.1 200 OK' "$work/slow.out" || fail "the slow request: $(cat "$work/slow.out")"
+slow_status=0
+wait "$slow_pid" || slow_status=$?
 exit_code="$(docker inspect --format '{{.State.ExitCode}}' "$container")"
-[ "$exit_code" = 0 ] || fail "the container exited $exit_code after docker stop -t $grace"
+if [ "$stop_status" -ne 0 ] || [ "$slow_status" -ne 0 ] || [ "$exit_code" != 0 ] ||
+  ! grep -q '^HTTP/1.1 200 OK' "$work/slow.out"; then
+  fail "docker stop -t $grace during a 14 s request: stop exited $stop_status after $stop_took s," \
+    "the container $exit_code, the request: $(tail -n 1 "$work/slow.out")"
+fi
 say "6. docker stop -t $grace during a 14 s request: $stop_took s, the request answered ($(cat "$work/slow.out")), exit code 0"
 phase "smoke checks"
 say "passed"
