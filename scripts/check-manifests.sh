@@ -53,15 +53,12 @@ with open("config/default.toml", "rb") as f:
     defaults = tomllib.load(f)
 known = {f"HEAD_IMPACT_{section.upper()}__{key.upper()}"
          for section, keys in defaults.items() for key in keys}
-# cache.redis_url is being added to the configuration on another branch; until it is in
-# config/default.toml, its variable is the one allowed without a key (and said so).
-pending = {"HEAD_IMPACT_CACHE__REDIS_URL"} - known
 timeout_s = defaults["server"]["request_timeout_ms"] / 1000
 
 def env_names(names, where):
     for name in names:
         if name.startswith("HEAD_IMPACT_"):
-            check(name in known or name in pending,
+            check(name in known,
                   f"{where}: {name} names no key of config/default.toml")
 
 docs = {}
@@ -128,6 +125,5 @@ check("USER 10001:10001" in dockerfile, "Dockerfile: USER 10001:10001")
 if problems:
     print("check-manifests: FAIL\n  " + "\n  ".join(problems), file=sys.stderr)
     sys.exit(1)
-note = f" ({', '.join(sorted(pending))} allowed before its key is in config/default.toml)" if pending else ""
-print(f"check-manifests: stop grace, uid, environment and security settings agree{note}")
+print("check-manifests: stop grace, uid, environment and security settings agree")
 EOF
