@@ -326,3 +326,10 @@ async fn the_endpoint_table_lists_every_path_of_the_document() {
         );
     }
 }
+
+/// Issue 12: README is a user's guide, under 15 KiB; figures and details live in docs/.
+#[test]
+fn readme_stays_a_short_guide() {
+    let size = readme().len();
+    assert!(size <= 15 * 1024, "README.md is {size} bytes; move details to docs/");
+}
