@@ -14,7 +14,7 @@ use super::extract::{parse_off_the_workers, JsonBody};
 use super::jobs::{all_hits, solve_in_order, solve_jobs, ItemReport};
 use super::negotiate::{self, JSON, NDJSON};
 use super::represent::answer_in;
-use super::state::AppState;
+use super::state::{AppState, InFlight};
 use super::streamed;
 use crate::contract::many::{BatchItem, BatchRequest};
 #[allow(unused_imports)]
@@ -146,6 +146,10 @@ fn is_ndjson(headers: &HeaderMap) -> bool {
 /// at most `server.body_limit_bytes`, the whole within `server.stream_timeout_ms`.
 async fn streamed_in(state: &AppState, request: Request) -> Response {
     let (answers, lines) = mpsc::channel(streamed::ANSWERS_QUEUED);
+    let request_permit = request
+        .extensions()
+        .get::<InFlight>()
+        .and_then(InFlight::take);
     // The first chunk is read before the answer's head is sent: a client that sent
     // `Expect: 100-continue` (curl does for large bodies) is then told to go on at once,
     // instead of seeing the final answer first and waiting a second before sending its body.
@@ -153,13 +157,13 @@ async fn streamed_in(state: &AppState, request: Request) -> Response {
     let first = chunks.next().await;
     let chunks = futures_util::stream::iter(first).chain(chunks);
     let (line_limit, timeout) = (state.inner.body_limit, state.inner.stream_timeout);
-    tokio::spawn(streamed::solve_stream(
-        state.clone(),
-        chunks,
-        line_limit,
-        timeout,
-        answers,
-    ));
+    // The stream counts against server.max_in_flight until its last line, not its head only.
+    let in_flight = request_permit;
+    let stream = streamed::solve_stream(state.clone(), chunks, line_limit, timeout, answers);
+    tokio::spawn(async move {
+        let _in_flight = in_flight;
+        stream.await
+    });
     let frames = futures_util::stream::unfold(lines, |mut lines| async move {
         let mut frame = lines.recv().await?;
         while frame.len() < FRAME_BYTES {

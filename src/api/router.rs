@@ -5,7 +5,7 @@ use super::cache::{with_cache_status, Tier, CACHE_STATUS};
 use super::negotiate::NDJSON;
 use super::pool::panic_message;
 use super::problem::{for_status, PROBLEM_JSON};
-use super::state::AppState;
+use super::state::{AppState, InFlight};
 use super::{batch, impact, locus, openapi, operations, page, roots, severity, sweep};
 use crate::contract::Problem;
 use axum::extract::{MatchedPath, Request, State};
@@ -176,10 +176,15 @@ async fn guard(state: &AppState, request: Request, next: Next, cache_status: boo
             response
         }
     };
-    let Ok(_permit) = state.inner.in_flight.clone().try_acquire_owned() else {
+    let Ok(permit) = state.inner.in_flight.clone().try_acquire_owned() else {
         state.inner.metrics.overloaded();
         return mark(Problem::overloaded().into_response());
     };
+    // Held until the answer's head is ready, or longer by a handler that takes it (a batch
+    // streamed in keeps it until its last line).
+    let permit = InFlight::new(permit);
+    let mut request = request;
+    request.extensions_mut().insert(permit.clone());
     let limit = state.inner.request_timeout;
     match tokio::time::timeout(limit, next.run(request)).await {
         Ok(response) => response,

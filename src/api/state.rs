@@ -13,6 +13,22 @@ use std::sync::OnceLock;
 use std::time::Duration;
 use tokio::sync::Semaphore;
 
+/// The `server.max_in_flight` permit of one request, in its extensions: the guard holds it
+/// until the answer's head is ready; a handler whose work goes on after that takes it.
+#[derive(Clone)]
+pub struct InFlight(Arc<std::sync::Mutex<Option<tokio::sync::OwnedSemaphorePermit>>>);
+
+impl InFlight {
+    pub(crate) fn new(permit: tokio::sync::OwnedSemaphorePermit) -> Self {
+        Self(Arc::new(std::sync::Mutex::new(Some(permit))))
+    }
+
+    /// The permit, now the caller's to hold (`None` if already taken).
+    pub fn take(&self) -> Option<tokio::sync::OwnedSemaphorePermit> {
+        self.0.lock().ok().and_then(|mut held| held.take())
+    }
+}
+
 /// Everything the handlers share.
 #[derive(Clone)]
 pub struct AppState {

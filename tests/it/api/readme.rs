@@ -331,5 +331,8 @@ async fn the_endpoint_table_lists_every_path_of_the_document() {
 #[test]
 fn readme_stays_a_short_guide() {
     let size = readme().len();
-    assert!(size <= 15 * 1024, "README.md is {size} bytes; move details to docs/");
+    assert!(
+        size <= 15 * 1024,
+        "README.md is {size} bytes; move details to docs/"
+    );
 }

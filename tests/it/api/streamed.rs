@@ -174,6 +174,8 @@ async fn each_line_is_answered_while_the_body_is_still_open() {
             .unwrap();
         assert_eq!(answer["index"], index);
         assert!(answer["result"]["peak_force"].as_f64().unwrap() > 0.0);
+        // An open stream counts against server.max_in_flight, its head long sent.
+        assert_eq!(app.metric("head_impact_requests_in_flight").await, 1.0);
         // The next line is sent only now that this one is answered.
         chunks
             .send(case_body((index + 1) % 3) + "\n")
@@ -184,6 +186,14 @@ async fn each_line_is_answered_while_the_body_is_still_open() {
     let last = answers.next().await.expect("the last line's answer");
     assert_eq!(last["index"], 3);
     assert!(answers.next().await.is_none());
+    let ended = Instant::now();
+    while app.metric("head_impact_requests_in_flight").await != 0.0 {
+        assert!(
+            ended.elapsed() < Duration::from_secs(5),
+            "the stream's permit was not returned"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
 }
 
 #[tokio::test]
