@@ -66,6 +66,8 @@ pub struct LimitSettings {
     pub max_batch: usize,
     /// Most points of one POST /impact/sweep.
     pub max_sweep_points: usize,
+    /// Most samples of one POST /impact/uncertainty.
+    pub max_uncertainty_samples: usize,
 }
 
 /// `[cache]`.
@@ -206,6 +208,9 @@ impl Settings {
         if self.limits.max_sweep_points < 1 {
             return bad("limits.max_sweep_points", "must be at least 1");
         }
+        if self.limits.max_uncertainty_samples < 2 {
+            return bad("limits.max_uncertainty_samples", "must be at least 2");
+        }
         if let Err(e) = tracing_subscriber::EnvFilter::builder().parse(&self.log.level) {
             return bad("log.level", &format!("not a valid log filter ({e})"));
         }
@@ -231,6 +236,7 @@ impl Settings {
             max_times: self.limits.max_times,
             max_batch: self.limits.max_batch,
             max_sweep_points: self.limits.max_sweep_points,
+            max_uncertainty_samples: self.limits.max_uncertainty_samples,
         }
     }
 
@@ -539,7 +545,7 @@ mod tests {
             e,
             "configuration error: unknown environment variable HEAD_IMPACT_LIMITS__MAX_SAMPLS: \
              [limits] has no key \"max_sampls\" (known keys: max_batch, max_samples, \
-             max_sweep_points, max_times)"
+             max_sweep_points, max_times, max_uncertainty_samples)"
         );
         let e = Settings::load(None, env(&[("HEAD_IMPACT_SRV__BIND", "x")]))
             .unwrap_err()

@@ -5,6 +5,7 @@
 //! | `POST /impact`, `/impact/svg`, `/impact/csv` | [`impact`] |
 //! | `POST /impact/batch`, `/impact/batch/ndjson` | [`batch`] |
 //! | `POST /impact/sweep`, `/impact/sweep/svg` | [`sweep`] |
+//! | `POST /impact/uncertainty`, `/impact/uncertainty/svg` | [`uncertainty`] |
 //! | `POST /severity` | [`severity`] |
 //! | `POST /roots` | [`roots`] |
 //! | `POST /root-locus`, `/root-locus/svg` | [`locus`] |
@@ -37,6 +38,7 @@ pub mod severity;
 pub mod state;
 pub mod sweep;
 pub mod telemetry;
+pub mod uncertainty;
 
 pub use cache::ResponseCache;
 pub use metrics::Metrics;

@@ -24,7 +24,9 @@ linear solid (Rossikhin & Shitikova, Cent. Eur. J. Phys. 2013). SI units through
 accelerations of the injury criteria in g (9.80665 m/s^2).\n\n\
 `POST /impact/batch` solves a JSON array of /impact requests in parallel (answered in \
 order, or streamed as `application/x-ndjson` as each item completes); `POST /impact/sweep` \
-solves one scenario for many values of one of its fields. Both share the response cache of \
+solves one scenario for many values of one of its fields; `POST /impact/uncertainty` draws \
+Latin hypercube samples of fields given distributions and answers the statistics of the \
+summary figures. All share the response cache of \
 `POST /impact`, and report the problem of a single item or point inside the answer.\n\n\
 `POST /severity` computes head injury criteria (HIC15, HIC36, GSI, 3 ms clip, peak, AIS risk) \
 of any acceleration pulse; `POST /impact` adds them for the model's own contact pulse. \
@@ -35,8 +37,9 @@ dimensionless zeta) varies.\n\n\
 The \
 model covers the shock-interaction stage only (microseconds for skull-like stiffnesses), so \
 HIC of that pulse describes that stage, not the whole head motion.\n\n\
-`POST /impact/svg`, `/impact/sweep/svg` and `/root-locus/svg` answer an SVG plot of the same \
-computation (force history; one curve per swept value; poles in the complex plane), \
+`POST /impact/svg`, `/impact/sweep/svg`, `/impact/uncertainty/svg` and `/root-locus/svg` answer \
+an SVG plot of the same computation (force history; one curve per swept value; histograms of \
+peak force and HIC15; poles in the complex plane), \
 `POST /impact/csv` the force history as CSV, and `POST /impact/batch/ndjson` the batch as a \
 stream of lines; `Accept` on the JSON operations chooses the same representations \
 (`Vary: accept`). `GET /` is a page that drives the API from a browser.\n\n\
@@ -54,6 +57,8 @@ listed here answers 404 with a `not-found` problem.",
         super::batch::batch_ndjson,
         super::sweep::sweep,
         super::sweep::sweep_svg,
+        super::uncertainty::uncertainty,
+        super::uncertainty::uncertainty_svg,
         super::roots::roots,
         super::locus::root_locus,
         super::locus::root_locus_svg,

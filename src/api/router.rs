@@ -6,7 +6,9 @@ use super::negotiate::NDJSON;
 use super::pool::panic_message;
 use super::problem::{for_status, PROBLEM_JSON};
 use super::state::AppState;
-use super::{batch, impact, locus, openapi, operations, page, roots, severity, sweep};
+use super::{
+    batch, impact, locus, openapi, operations, page, roots, severity, sweep, uncertainty,
+};
 use crate::contract::Problem;
 use axum::extract::{MatchedPath, Request, State};
 use axum::http::{header, HeaderName, HeaderValue, Method, StatusCode};
@@ -58,6 +60,14 @@ pub fn app(state: AppState) -> Router {
         .route(
             "/impact/sweep/svg",
             post(sweep::sweep_svg).route_layer(guarded.clone()),
+        )
+        .route(
+            "/impact/uncertainty",
+            post(uncertainty::uncertainty).route_layer(guarded.clone()),
+        )
+        .route(
+            "/impact/uncertainty/svg",
+            post(uncertainty::uncertainty_svg).route_layer(guarded.clone()),
         )
         .route(
             "/severity",

@@ -14,6 +14,8 @@ pub struct Limits {
     pub max_batch: usize,
     /// Most points of one POST /impact/sweep or /root-locus range.
     pub max_sweep_points: usize,
+    /// Most samples of one POST /impact/uncertainty.
+    pub max_uncertainty_samples: usize,
 }
 
 impl Default for Limits {
@@ -24,6 +26,7 @@ impl Default for Limits {
             max_times: 65_536,
             max_batch: 1000,
             max_sweep_points: 1000,
+            max_uncertainty_samples: 100_000,
         }
     }
 }
@@ -32,7 +35,7 @@ impl Limits {
     /// Writes these limits into `schemas` (`components.schemas`): each is a (component,
     /// property, keyword) whose value the configuration decides.
     pub fn apply(&self, schemas: &mut Map<String, Value>) {
-        let bounds: [(&str, &str, &str, usize); 9] = [
+        let bounds: [(&str, &str, &str, usize); 10] = [
             ("OutputGrid", "samples", "maximum", self.max_samples),
             ("OutputTimes", "times", "maxItems", self.max_times),
             ("AccelerationPulse", "time", "maxItems", self.max_samples),
@@ -47,6 +50,12 @@ impl Limits {
             ("SweepValues", "values", "maxItems", self.max_sweep_points),
             ("SweepRange", "points", "maximum", self.max_sweep_points),
             ("LocusRange", "points", "maximum", self.max_sweep_points),
+            (
+                "UncertaintyRequest",
+                "samples",
+                "maximum",
+                self.max_uncertainty_samples,
+            ),
         ];
         for (component, property, keyword, limit) in bounds {
             let slot = schemas

@@ -19,6 +19,7 @@ pub mod roots;
 pub mod severity;
 pub(crate) mod shown;
 pub mod sweep;
+pub mod uncertainty;
 
 pub use impact::{ImpactRequest, RequestError, ScenarioRequest};
 pub use limits::Limits;

@@ -8,6 +8,7 @@ use super::locus::LocusRequest;
 use super::many::BatchRequest;
 use super::severity::SeverityRequest;
 use super::sweep::SweepRequest;
+use super::uncertainty::{Distribution, UncertaintyRequest};
 use serde_json::{Map, Value};
 use utoipa::openapi::{RefOr, Schema};
 use utoipa::ToSchema;
@@ -53,6 +54,8 @@ pub fn request_schemas() -> Map<String, Value> {
     add::<SweepRequest>(&mut collected);
     add::<SeverityRequest>(&mut collected);
     add::<LocusRequest>(&mut collected);
+    add::<UncertaintyRequest>(&mut collected);
+    add::<Distribution>(&mut collected);
     let mut schemas = Map::new();
     for (name, schema) in collected {
         let value = serde_json::to_value(schema).expect("a schema serializes");
@@ -71,11 +74,51 @@ pub fn request_schemas() -> Map<String, Value> {
             parameter.insert("enum".to_owned(), Value::Array(fields.clone()));
         }
     }
+    // The keys of `vary` are the same field paths, each holding a distribution.
+    if let Some(vary) = schemas
+        .get_mut("UncertaintyRequest")
+        .and_then(|s| s.pointer_mut("/properties/vary"))
+        .and_then(Value::as_object_mut)
+    {
+        let distribution = serde_json::json!({"$ref": "#/components/schemas/Distribution"});
+        let properties: Map<String, Value> = fields
+            .iter()
+            .filter_map(Value::as_str)
+            .map(|path| (path.to_owned(), distribution.clone()))
+            .collect();
+        vary.insert("properties".to_owned(), Value::Object(properties));
+        vary.insert("additionalProperties".to_owned(), Value::Bool(false));
+        vary.insert("minProperties".to_owned(), Value::from(1));
+    }
     schemas
 }
 
 /// The numeric leaves of the ImpactRequest schema, by path, with their units.
 fn numeric_fields(validator: &Validator) -> Vec<(String, String)> {
+    numeric_field_schemas(validator)
+        .into_iter()
+        .map(|field| (field.path, field.unit))
+        .collect()
+}
+
+/// A numeric field of an /impact request as its schema states it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NumericField {
+    /// JSON path (`contact.gamma`).
+    pub path: String,
+    /// Unit, from the description's parenthesis (`1` if none).
+    pub unit: String,
+    /// The lower bound (`minimum` or `exclusiveMinimum`), if any.
+    pub lower: Option<f64>,
+    /// The upper bound (`maximum` or `exclusiveMaximum`), if any.
+    pub upper: Option<f64>,
+    /// Whether the field is an integer (a count).
+    pub integer: bool,
+}
+
+/// The numeric leaves of the ImpactRequest schema with their units and bounds, in the order
+/// of the schema.
+pub fn numeric_field_schemas(validator: &Validator) -> Vec<NumericField> {
     let mut out = Vec::new();
     leaves(
         validator,
@@ -86,7 +129,7 @@ fn numeric_fields(validator: &Validator) -> Vec<(String, String)> {
     out
 }
 
-fn leaves(validator: &Validator, schema: &Value, path: &str, out: &mut Vec<(String, String)>) {
+fn leaves(validator: &Validator, schema: &Value, path: &str, out: &mut Vec<NumericField>) {
     let resolve = |schema: &Value| -> Value {
         let mut schema = schema.clone();
         while let Some(name) = schema
@@ -128,8 +171,23 @@ fn leaves(validator: &Validator, schema: &Value, path: &str, out: &mut Vec<(Stri
                     .and_then(Value::as_str)
                     .and_then(unit_of)
                     .unwrap_or("1");
-                if !out.iter().any(|(p, _)| *p == child) {
-                    out.push((child, unit.to_owned()));
+                let bound = |keys: [&str; 2]| {
+                    keys.iter()
+                        .find_map(|k| resolved.get(*k).and_then(Value::as_f64))
+                };
+                let integer = match resolved.get("type") {
+                    Some(Value::String(t)) => t == "integer",
+                    Some(Value::Array(ts)) => ts.iter().any(|t| t == "integer"),
+                    _ => false,
+                };
+                if !out.iter().any(|f| f.path == child) {
+                    out.push(NumericField {
+                        path: child,
+                        unit: unit.to_owned(),
+                        lower: bound(["minimum", "exclusiveMinimum"]),
+                        upper: bound(["maximum", "exclusiveMaximum"]),
+                        integer,
+                    });
                 }
             } else {
                 leaves(validator, &resolved, &child, out);

@@ -1,6 +1,7 @@
 //! Pictures and tables of the service's answers, without HTTP: SVG plots of a force history
 //! ([`force_history_svg`]), of a sweep ([`sweep_svg`], the paper's Fig. 7 style) and of a root
-//! locus ([`locus_svg`], Figs. 5-6 style), and the CSV of a force history ([`force_history_csv`]).
+//! locus ([`locus_svg`], Figs. 5-6 style), histograms of uncertainty samples
+//! ([`histograms_svg`]), and the CSV of a force history ([`force_history_csv`]).
 //!
 //! The plots are drawn with plotters' SVG backend, which writes text as SVG `<text>` (the
 //! viewer's sans-serif font; no font files are read). Every data curve is one `<polyline>` of
@@ -10,11 +11,13 @@
 //! [`SIZE`] through the `viewBox`.
 
 mod csv;
+mod histogram;
 mod history;
 mod locus;
 mod scale;
 
 pub use csv::{force_history_csv, CSV_HEADER};
+pub use histogram::{histograms_svg, Histogram};
 pub use history::{force_history_svg, sweep_svg, ForceHistoryPlot, SweepCurve, SweepPlot};
 pub use locus::{locus_svg, LocusBranchPoint, LocusPlot};
 pub use scale::{displayed_unit, format_significant, tick_label, Scale};

@@ -9,6 +9,8 @@ pub mod impact;
 pub mod locus;
 pub mod roots;
 pub mod severity;
+pub mod sampling;
 pub mod sweep;
+pub mod uncertainty;
 
 pub use impact::impact;

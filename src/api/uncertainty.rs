@@ -1,0 +1,178 @@
+//! `POST /impact/uncertainty` (JSON) and `POST /impact/uncertainty/svg` (histograms of peak
+//! force and HIC15): the distribution of the summary figures when fields of one scenario are
+//! uncertain.
+//!
+//! The samples are drawn off the async workers ([`crate::service::uncertainty::draw`]), then
+//! solved as the points of a sweep are: through the response cache of `POST /impact` (a
+//! repeated request is all hits), in chunks on every free solver permit.
+
+use super::cache::with_cache_status;
+use super::documented::{NotAcceptable, PostErrors};
+use super::extract::JsonBody;
+use super::jobs::{all_hits, solve_in_order, ItemAnswer};
+use super::negotiate::{self, JSON, SVG};
+use super::represent;
+use super::state::AppState;
+use crate::contract::uncertainty::{UncertaintyRequest, UncertaintyResponse};
+use crate::contract::Problem;
+use crate::plot::{histograms_svg, Histogram};
+use axum::extract::State;
+use axum::http::HeaderMap;
+use axum::response::{IntoResponse, Response};
+use bytes::Bytes;
+
+/// The statistics of the summary figures when fields of a scenario follow distributions.
+///
+/// `samples` points of a Latin hypercube over the varied fields (seeded: the same request
+/// answers the same bytes), each the base with the drawn values, solved as `POST /impact`
+/// would. A draw outside a field's range comes from the distribution truncated to the range
+/// (counted in `truncated`); a draw that breaks a rule between fields is drawn again (counted
+/// in `redrawn`). `Accept: image/svg+xml` answers as `POST /impact/uncertainty/svg` does.
+#[utoipa::path(
+    post,
+    path = "/impact/uncertainty",
+    tag = "impact",
+    operation_id = "impact_uncertainty",
+    request_body(content = UncertaintyRequest, content_type = "application/json",
+        description = "A base /impact request, the distributions of the varied fields, the number of samples and the seed."),
+    responses(
+        (status = 200, description = "Mean, standard deviation, standard error of the mean, percentiles 5, 25, 50, 75, 95 and the rank correlation with each varied field, of each summary figure and risk probability; the counts of solved, failed, truncated and redrawn samples.",
+            body = UncertaintyResponse, content_type = "application/json",
+            headers(
+                ("Vary" = String, description = "`accept` (and `accept-encoding`): the representation depends on `Accept`."),
+                ("Cache-Status" = String, description = "`head-impact; hit` when every valid sample was served from the cache, `head-impact; fwd=miss` otherwise."),
+                ("x-request-id" = String, description = "The request's id (the client's, or a new UUID).")
+            )),
+        (status = 422, description = "The request breaks rules of the contract, every violation in `errors` (`invalid-request`): a `vary` key not a numeric field, `vary` empty, a distribution's parameter out of range (`vary.contact.gamma.normal.sd`), a distribution with no probability within its field's range, `samples` beyond 2 to limits.max_uncertainty_samples, `seed` not an integer from 0 to 4294967295, unknown fields, or a fault of the base on a field it does not vary (`base.head.thickness`, ...).",
+            body = Problem, content_type = "application/problem+json"),
+        NotAcceptable,
+        PostErrors,
+    )
+)]
+pub async fn uncertainty(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    body: Result<JsonBody, Problem>,
+) -> Response {
+    let response = match negotiate::choose(&headers, negotiate::PLOTTED) {
+        Ok(media) => answered(&state, body, media).await,
+        Err(problem) => problem.into_response(),
+    };
+    negotiate::vary_on_accept(response)
+}
+
+/// Histograms of the peak force and the HIC15 of the samples.
+#[utoipa::path(
+    post,
+    path = "/impact/uncertainty/svg",
+    tag = "impact",
+    operation_id = "impact_uncertainty_svg",
+    request_body(content = UncertaintyRequest, content_type = "application/json",
+        description = "A base /impact request, the distributions of the varied fields, the number of samples and the seed."),
+    responses(
+        (status = 200, description = "The SVG histograms of peak force and HIC15 over the solved samples.",
+            body = String, content_type = "image/svg+xml",
+            example = json!("<svg width=\"800\" height=\"500\" viewBox=\"0 0 1600 1000\" xmlns=\"http://www.w3.org/2000/svg\">...</svg>")),
+        (status = 422, description = "As for POST /impact/uncertainty.",
+            body = Problem, content_type = "application/problem+json"),
+        PostErrors,
+    )
+)]
+pub async fn uncertainty_svg(
+    State(state): State<AppState>,
+    body: Result<JsonBody, Problem>,
+) -> Response {
+    answered(&state, body, SVG).await
+}
+
+async fn answered(
+    state: &AppState,
+    body: Result<JsonBody, Problem>,
+    media: &'static str,
+) -> Response {
+    let result = match body {
+        Ok(JsonBody(bytes)) => solve_uncertainty(state, bytes, media).await,
+        Err(problem) => Err(problem),
+    };
+    match result {
+        Ok((bytes, hit)) => with_cache_status(represent::answer_in(media, bytes), hit),
+        Err(problem) => problem.into_response(),
+    }
+}
+
+/// The whole computation behind `POST /impact/uncertainty` with this state's cache and pool:
+/// the answer of `body` in `media` ([`JSON`] or [`SVG`]) and whether every valid sample was a
+/// cache hit. The benchmark `benches/uncertainty.rs` measures it.
+///
+/// # Errors
+/// The problem of the whole request.
+pub async fn solve_uncertainty(
+    state: &AppState,
+    body: Bytes,
+    media: &'static str,
+) -> Result<(Bytes, bool), Problem> {
+    let parser = state.clone();
+    // Drawing validates every sample: milliseconds per thousand, off the async workers.
+    let (case, mut draws) = tokio::task::spawn_blocking(move || {
+        let validator = &parser.inner.contract.validator;
+        let case = UncertaintyRequest::from_json_slice(&body, validator).map_err(Problem::from)?;
+        let draws = crate::service::uncertainty::draw(&case, validator).map_err(Problem::invalid)?;
+        Ok::<_, Problem>((case, draws))
+    })
+    .await
+    .map_err(|e| {
+        tracing::error!(error = %e, "uncertainty sampling task failed");
+        Problem::internal()
+    })??;
+    let jobs = std::mem::take(&mut draws.jobs);
+    let reports = solve_in_order(state, jobs).await;
+    let hit = all_hits(&reports);
+    let body = tokio::task::spawn_blocking(move || {
+        let answers = reports.iter().map(|r| match &r.answer {
+            ItemAnswer::Solved(solved) => Ok(&solved.response),
+            ItemAnswer::Failed(problem) => Err(problem),
+        });
+        let summary = crate::service::uncertainty::summarise(&case, &draws, answers);
+        if media == JSON {
+            return json(&summary.response);
+        }
+        let svg = histograms_svg(
+            &format!(
+                "{} samples of {} varied field(s), seed {}",
+                summary.response.samples,
+                case.varied.len(),
+                case.seed
+            ),
+            &[
+                Histogram {
+                    name: "peak force",
+                    values: &summary.peak_force,
+                    force: true,
+                },
+                Histogram {
+                    name: "HIC15",
+                    values: &summary.hic15,
+                    force: false,
+                },
+            ],
+        )
+        .map_err(|e| {
+            tracing::error!(error = %e, "plot failed");
+            Problem::internal()
+        })?;
+        Ok(Bytes::from(svg))
+    })
+    .await
+    .map_err(|e| {
+        tracing::error!(error = %e, "uncertainty assembly task failed");
+        Problem::internal()
+    })??;
+    Ok((body, hit))
+}
+
+fn json(answer: &UncertaintyResponse) -> Result<Bytes, Problem> {
+    serde_json::to_vec(answer).map(Bytes::from).map_err(|e| {
+        tracing::error!(error = %e, "cannot serialize the uncertainty answer");
+        Problem::internal()
+    })
+}

@@ -1,0 +1,431 @@
+//! `POST /impact/uncertainty`: the samples of a request ([`draw`]) and the statistics of their
+//! answers ([`summarise`]).
+//!
+//! The samples are a Latin hypercube over the varied fields (seeded, see [`super::sampling`]),
+//! each field's distribution truncated to the field's range in the contract. Every sample is
+//! the base with the drawn values written in, validated exactly as a `POST /impact` body, so
+//! it is solved and cached as that request would be. A sample that breaks a rule between
+//! fields (e0 <= e_inf, thickness < radius, the bodies approach) is drawn again, first within
+//! its strata, then anywhere, deterministically; the answer counts those samples.
+
+use super::sampling::{latin_hypercube, in_stratum, stratum_of, Law, Range, Rng, Truncated};
+use crate::contract::answer::ImpactResponse;
+use crate::contract::check::Validator;
+use crate::contract::uncertainty::{
+    Distribution, OutputStatistics, RiskStatistics, UncertaintyCase, UncertaintyOutputs,
+    UncertaintyResponse,
+};
+use crate::contract::{ImpactRequest, Problem};
+use crate::domain::{FieldError, ImpactCase, Num};
+use serde_json::{Map, Value};
+
+/// Redraws of an invalid sample within its strata, then as many anywhere, before it fails.
+const REDRAWS_IN_STRATUM: usize = 16;
+const REDRAWS_ANYWHERE: usize = 48;
+
+/// Offset of the redraw generator's seed from the hypercube's: another stream, so that a
+/// redraw does not shift the other samples.
+const REDRAW_STREAM: u64 = 0x5EED_0F_4E_D4A3;
+
+/// The drawn samples of a request.
+#[derive(Debug, Clone)]
+pub struct Draws {
+    /// The values of the varied fields of each sample (`values[i][j]`: sample i, field j).
+    pub values: Vec<Vec<f64>>,
+    /// Each sample's `/impact` computation, or the problem of its last draw (no valid draw
+    /// found); taken out to be solved.
+    pub jobs: Vec<Result<ImpactCase, Problem>>,
+    /// Per varied field, the samples the untruncated distribution would have put outside the
+    /// field's range.
+    pub truncated: Vec<usize>,
+    /// Samples drawn again for breaking a rule between fields.
+    pub redrawn: usize,
+}
+
+/// Draws the samples of `case` and validates each.
+///
+/// # Errors
+/// A distribution that puts no probability in its field's range (`vary.<field>`); a fault of
+/// the base on a field it does not vary (`base.<field>`, judged with every varied field at
+/// its median); and, when no sample at all is valid, the faults of the first (`base.<field>`).
+pub fn draw(case: &UncertaintyCase, validator: &Validator) -> Result<Draws, Vec<FieldError>> {
+    let mut errors = Vec::new();
+    let laws: Vec<Option<Truncated>> = case
+        .varied
+        .iter()
+        .map(|v| {
+            let range = Range {
+                lo: v.field.lower.unwrap_or(f64::NEG_INFINITY),
+                hi: v.field.upper.unwrap_or(f64::INFINITY),
+            };
+            let law = Truncated::new(law_of(&v.distribution), range);
+            if law.is_none() {
+                errors.push(FieldError::new(
+                    format!("vary.{}", v.field.path),
+                    format!(
+                        "the distribution puts no probability within the field's range ({})",
+                        range_words(range)
+                    ),
+                ));
+            }
+            law
+        })
+        .collect();
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    let laws: Vec<Truncated> = laws.into_iter().flatten().collect();
+    let paths: Vec<&str> = case.varied.iter().map(|v| v.field.path.as_str()).collect();
+    let integer: Vec<bool> = case.varied.iter().map(|v| v.field.integer).collect();
+    let value_of = |j: usize, u: f64| {
+        let x = laws[j].value(u);
+        if integer[j] {
+            x.round()
+        } else {
+            x
+        }
+    };
+    // The base's own faults: those at the medians on fields that are not varied.
+    let medians: Vec<f64> = (0..laws.len()).map(|j| value_of(j, 0.5)).collect();
+    if let Err(found) = validate(&case.base, &paths, &medians, validator) {
+        let faults = base_faults(found.into_iter().filter(|e| !paths.contains(&e.field.as_str())));
+        if !faults.is_empty() {
+            return Err(faults);
+        }
+    }
+    let n = case.samples;
+    let mut rng = Rng::new(u64::from(case.seed));
+    let strata = latin_hypercube(n, laws.len(), &mut rng);
+    let mut truncated = vec![0; laws.len()];
+    for point in &strata {
+        for (j, &u) in point.iter().enumerate() {
+            truncated[j] += usize::from(laws[j].outside(u));
+        }
+    }
+    let mut redraw = Rng::new(u64::from(case.seed) ^ REDRAW_STREAM);
+    let mut redrawn = 0;
+    let mut values = Vec::with_capacity(n);
+    let mut jobs = Vec::with_capacity(n);
+    let mut first_faults: Option<Vec<FieldError>> = None;
+    for point in &strata {
+        let mut x: Vec<f64> = point.iter().enumerate().map(|(j, &u)| value_of(j, u)).collect();
+        let mut result = validate(&case.base, &paths, &x, validator);
+        if result.is_err() {
+            redrawn += 1;
+            for attempt in 0..REDRAWS_IN_STRATUM + REDRAWS_ANYWHERE {
+                x = point
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &u)| {
+                        let fresh = redraw.open01();
+                        let u = if attempt < REDRAWS_IN_STRATUM {
+                            in_stratum(stratum_of(u, n), n, fresh)
+                        } else {
+                            fresh
+                        };
+                        value_of(j, u)
+                    })
+                    .collect();
+                result = validate(&case.base, &paths, &x, validator);
+                if result.is_ok() {
+                    break;
+                }
+            }
+        }
+        if let Err(faults) = &result {
+            first_faults.get_or_insert_with(|| faults.clone());
+        }
+        values.push(x);
+        jobs.push(result.map_err(Problem::invalid));
+    }
+    if jobs.iter().all(Result::is_err) {
+        return Err(base_faults(first_faults.unwrap_or_default().into_iter()));
+    }
+    Ok(Draws {
+        values,
+        jobs,
+        truncated,
+        redrawn,
+    })
+}
+
+fn law_of(distribution: &Distribution) -> Law {
+    match distribution {
+        Distribution::Normal(d) => Law::Normal {
+            mean: d.normal.mean,
+            sd: d.normal.sd,
+        },
+        Distribution::Lognormal(d) => Law::Lognormal {
+            median: d.lognormal.median,
+            gsd: d.lognormal.gsd,
+        },
+        Distribution::Uniform(d) => Law::Uniform {
+            min: d.uniform.min,
+            max: d.uniform.max,
+        },
+    }
+}
+
+fn range_words(range: Range) -> String {
+    match (range.lo.is_finite(), range.hi.is_finite()) {
+        (true, true) => format!("{} to {}", Num(range.lo), Num(range.hi)),
+        (true, false) => format!("above {}", Num(range.lo)),
+        (false, true) => format!("below {}", Num(range.hi)),
+        (false, false) => "any number".to_owned(),
+    }
+}
+
+/// Errors of a sample's request, named as faults of the base.
+fn base_faults(errors: impl Iterator<Item = FieldError>) -> Vec<FieldError> {
+    errors
+        .map(|e| {
+            let field = if e.field == "request body" {
+                "base".to_owned()
+            } else {
+                format!("base.{}", e.field)
+            };
+            FieldError::new(field, e.message)
+        })
+        .collect()
+}
+
+/// The base with field `paths[j]` set to `values[j]`, validated as an /impact request.
+fn validate(
+    base: &Map<String, Value>,
+    paths: &[&str],
+    values: &[f64],
+    validator: &Validator,
+) -> Result<ImpactCase, Vec<FieldError>> {
+    let mut point = base.clone();
+    for (path, &value) in paths.iter().zip(values) {
+        set(&mut point, path, value);
+    }
+    ImpactRequest::validate(&Value::Object(point), validator)
+}
+
+/// Sets `path` (`a` or `a.b`) of `object` to `value`; a missing or null parent is created, a
+/// parent that is not an object is left for the validation to report.
+fn set(object: &mut Map<String, Value>, path: &str, value: f64) {
+    let number = Value::from(value);
+    match path.split_once('.') {
+        None => {
+            object.insert(path.to_owned(), number);
+        }
+        Some((parent, key)) => {
+            let slot = object
+                .entry(parent.to_owned())
+                .or_insert_with(|| Value::Object(Map::new()));
+            if slot.is_null() {
+                *slot = Value::Object(Map::new());
+            }
+            if let Some(inner) = slot.as_object_mut() {
+                inner.insert(key.to_owned(), number);
+            }
+        }
+    }
+}
+
+/// The answer and the raw values the plot draws.
+#[derive(Debug, Clone)]
+pub struct Summary {
+    /// The answer.
+    pub response: UncertaintyResponse,
+    /// The peak force of every solved sample (N).
+    pub peak_force: Vec<f64>,
+    /// The HIC15 of every solved sample (1).
+    pub hic15: Vec<f64>,
+}
+
+/// The statistics of the answers (in sample order) of `draws`.
+pub fn summarise<'a>(
+    case: &UncertaintyCase,
+    draws: &Draws,
+    answers: impl IntoIterator<Item = Result<&'a ImpactResponse, &'a Problem>>,
+) -> Summary {
+    let mut solved: Vec<(usize, &ImpactResponse)> = Vec::new();
+    for (i, answer) in answers.into_iter().enumerate() {
+        if let Ok(response) = answer {
+            solved.push((i, response));
+        }
+    }
+    let paths: Vec<&str> = case.varied.iter().map(|v| v.field.path.as_str()).collect();
+    let of = |unit: &str, figure: &dyn Fn(&ImpactResponse) -> Option<f64>| {
+        let (samples, ys): (Vec<usize>, Vec<f64>) = solved
+            .iter()
+            .filter_map(|&(i, r)| figure(r).map(|y| (i, y)))
+            .unzip();
+        statistics(unit, &ys, &samples, &draws.values, &paths)
+    };
+    let hic = |r: &ImpactResponse| r.severity.rigid_head_acceleration.hic15.value;
+    let curves = solved
+        .first()
+        .map(|(_, r)| r.severity.rigid_head_acceleration.risk.clone())
+        .unwrap_or_default();
+    let mut risk = Vec::new();
+    for (c, curve) in curves.iter().enumerate() {
+        for (l, level) in curve.probabilities.iter().enumerate() {
+            let probability = of("1", &|r| {
+                r.severity
+                    .rigid_head_acceleration
+                    .risk
+                    .get(c)
+                    .and_then(|curve| curve.probabilities.get(l))
+                    .map(|p| p.probability)
+            });
+            risk.push(RiskStatistics {
+                name: curve.name.clone(),
+                level: level.level.clone(),
+                probability,
+            });
+        }
+    }
+    let outputs = UncertaintyOutputs {
+        peak_force: of("N", &|r| Some(r.peak_force)),
+        time_of_peak: of("s", &|r| Some(r.time_of_peak)),
+        contact_duration: of("s", &|r| r.contact_duration),
+        impulse: of("N s", &|r| Some(r.impulse)),
+        hic15: of("1", &|r| Some(hic(r))),
+        risk,
+    };
+    let truncated = paths
+        .iter()
+        .zip(&draws.truncated)
+        .map(|(path, &count)| ((*path).to_owned(), Value::from(count)))
+        .collect();
+    let response = UncertaintyResponse {
+        samples: draws.values.len(),
+        seed: case.seed,
+        solved: solved.len(),
+        failed: draws.values.len() - solved.len(),
+        contact_not_ended: solved
+            .iter()
+            .filter(|(_, r)| r.contact_duration.is_none())
+            .count(),
+        truncated,
+        redrawn: draws.redrawn,
+        outputs,
+    };
+    Summary {
+        response,
+        peak_force: solved.iter().map(|(_, r)| r.peak_force).collect(),
+        hic15: solved.iter().map(|(_, r)| hic(r)).collect(),
+    }
+}
+
+/// The statistics of `ys`, the output of samples `samples` (whose field values are
+/// `values[samples[k]]`).
+fn statistics(
+    unit: &str,
+    ys: &[f64],
+    samples: &[usize],
+    values: &[Vec<f64>],
+    paths: &[&str],
+) -> OutputStatistics {
+    let n = ys.len();
+    let mean = (n > 0).then(|| ys.iter().sum::<f64>() / n as f64);
+    let sd = mean.filter(|_| n > 1).map(|m| {
+        let squares: f64 = ys.iter().map(|y| (y - m) * (y - m)).sum();
+        (squares / (n - 1) as f64).sqrt()
+    });
+    let mut sorted = ys.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let percentiles = if n == 0 {
+        Vec::new()
+    } else {
+        [0.05, 0.25, 0.5, 0.75, 0.95]
+            .iter()
+            .map(|&p| percentile(&sorted, p))
+            .collect()
+    };
+    let y_ranks = ranks(ys);
+    let rank_correlation = paths
+        .iter()
+        .enumerate()
+        .map(|(j, path)| {
+            let xs: Vec<f64> = samples.iter().map(|&i| values[i][j]).collect();
+            let rho = pearson(&ranks(&xs), &y_ranks);
+            ((*path).to_owned(), rho.map_or(Value::Null, Value::from))
+        })
+        .collect();
+    OutputStatistics {
+        unit: unit.to_owned(),
+        count: n,
+        mean,
+        sd,
+        standard_error: sd.map(|s| s / (n as f64).sqrt()),
+        percentiles,
+        rank_correlation,
+    }
+}
+
+/// The `p` quantile of sorted data, linear between order statistics (Hyndman-Fan type 7).
+pub fn percentile(sorted: &[f64], p: f64) -> f64 {
+    let h = (sorted.len() - 1) as f64 * p;
+    let lo = h.floor() as usize;
+    let hi = (lo + 1).min(sorted.len() - 1);
+    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
+/// The ranks of `xs` from 1, ties sharing their mean rank.
+pub fn ranks(xs: &[f64]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..xs.len()).collect();
+    order.sort_by(|&a, &b| xs[a].total_cmp(&xs[b]));
+    let mut out = vec![0.0; xs.len()];
+    let mut start = 0;
+    while start < order.len() {
+        let mut end = start + 1;
+        while end < order.len() && xs[order[end]] == xs[order[start]] {
+            end += 1;
+        }
+        let rank = (start + end + 1) as f64 / 2.0;
+        for &k in &order[start..end] {
+            out[k] = rank;
+        }
+        start = end;
+    }
+    out
+}
+
+/// Pearson's correlation of `a` and `b`; `None` if either is constant or there are fewer than
+/// two points.
+pub fn pearson(a: &[f64], b: &[f64]) -> Option<f64> {
+    let n = a.len().min(b.len());
+    if n < 2 {
+        return None;
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / n as f64;
+    let (ma, mb) = (mean(a), mean(b));
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma) * (x - ma);
+        sbb += (y - mb) * (y - mb);
+    }
+    (saa > 0.0 && sbb > 0.0).then(|| (sab / (saa * sbb).sqrt()).clamp(-1.0, 1.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ties_share_their_mean_rank_and_spearman_sees_monotone_relations() {
+        assert_eq!(ranks(&[3.0, 1.0, 3.0, 2.0]), [3.5, 1.0, 3.5, 2.0]);
+        let x: Vec<f64> = (0..50).map(f64::from).collect();
+        let cubed: Vec<f64> = x.iter().map(|v| (v - 20.0).powi(3)).collect();
+        let rho = pearson(&ranks(&x), &ranks(&cubed)).unwrap();
+        assert!((rho - 1.0).abs() < 1e-15);
+        let falling: Vec<f64> = x.iter().map(|v| -v.exp()).collect();
+        assert!((pearson(&ranks(&x), &ranks(&falling)).unwrap() + 1.0).abs() < 1e-15);
+        assert_eq!(pearson(&x, &[1.0; 50]), None);
+    }
+
+    #[test]
+    fn percentiles_interpolate_between_order_statistics() {
+        let sorted = [1.0, 2.0, 3.0, 4.0, 5.0];
+        assert_eq!(percentile(&sorted, 0.5), 3.0);
+        assert_eq!(percentile(&sorted, 0.25), 2.0);
+        assert_eq!(percentile(&sorted, 0.05), 1.2);
+        assert_eq!(percentile(&[7.0], 0.95), 7.0);
+    }
+}
