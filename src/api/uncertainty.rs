@@ -9,17 +9,19 @@
 use super::cache::with_cache_status;
 use super::documented::{NotAcceptable, PostErrors};
 use super::extract::JsonBody;
-use super::jobs::{all_hits, solve_in_order, ItemAnswer};
+use super::jobs::{solve_jobs, ItemAnswer, ItemReport};
 use super::negotiate::{self, JSON, SVG};
 use super::represent;
 use super::state::AppState;
 use crate::contract::uncertainty::{UncertaintyRequest, UncertaintyResponse};
-use crate::contract::Problem;
+use crate::contract::{Problem, ProblemKind};
 use crate::plot::{histograms_svg, Histogram};
+use crate::service::uncertainty::{risk_levels, SampleFigures};
 use axum::extract::State;
 use axum::http::HeaderMap;
 use axum::response::{IntoResponse, Response};
 use bytes::Bytes;
+use tokio::sync::mpsc;
 
 /// The statistics of the summary figures when fields of a scenario follow distributions.
 ///
@@ -116,7 +118,8 @@ pub async fn solve_uncertainty(
     let (case, mut draws) = tokio::task::spawn_blocking(move || {
         let validator = &parser.inner.contract.validator;
         let case = UncertaintyRequest::from_json_slice(&body, validator).map_err(Problem::from)?;
-        let draws = crate::service::uncertainty::draw(&case, validator).map_err(Problem::invalid)?;
+        let draws =
+            crate::service::uncertainty::draw(&case, validator).map_err(Problem::invalid)?;
         Ok::<_, Problem>((case, draws))
     })
     .await
@@ -125,14 +128,39 @@ pub async fn solve_uncertainty(
         Problem::internal()
     })??;
     let jobs = std::mem::take(&mut draws.jobs);
-    let reports = solve_in_order(state, jobs).await;
-    let hit = all_hits(&reports);
+    let count = jobs.len();
+    // Each answer is reduced to its figures as it arrives: the answers themselves stay only
+    // in the cache (within its memory budget).
+    let (sink, mut reports) = mpsc::unbounded_channel();
+    let mut figures: Vec<Option<SampleFigures>> = vec![None; count];
+    let mut levels: Option<Vec<(String, String)>> = None;
+    let (mut any_hit, mut every_hit) = (false, true);
+    let collect = async {
+        while let Some(report) = reports.recv().await {
+            let report: ItemReport = report;
+            if report.cache_hit {
+                any_hit = true;
+            }
+            match &report.answer {
+                ItemAnswer::Solved(solved) => {
+                    every_hit &= report.cache_hit;
+                    levels.get_or_insert_with(|| risk_levels(&solved.response));
+                    if let Some(slot) = figures.get_mut(report.index) {
+                        *slot = Some(SampleFigures::of(&solved.response));
+                    }
+                }
+                // What `all_hits` counts: an invalid sample never reaches the cache.
+                ItemAnswer::Failed(problem) => {
+                    every_hit &= report.cache_hit || problem.kind == ProblemKind::InvalidRequest;
+                }
+            }
+        }
+    };
+    tokio::join!(solve_jobs(state, jobs, sink), collect);
+    let hit = any_hit && every_hit;
     let body = tokio::task::spawn_blocking(move || {
-        let answers = reports.iter().map(|r| match &r.answer {
-            ItemAnswer::Solved(solved) => Ok(&solved.response),
-            ItemAnswer::Failed(problem) => Err(problem),
-        });
-        let summary = crate::service::uncertainty::summarise(&case, &draws, answers);
+        let levels = levels.unwrap_or_default();
+        let summary = crate::service::uncertainty::summarise(&case, &draws, &figures, &levels);
         if media == JSON {
             return json(&summary.response);
         }

@@ -26,7 +26,7 @@ impl Default for Limits {
             max_times: 65_536,
             max_batch: 1000,
             max_sweep_points: 1000,
-            max_uncertainty_samples: 100_000,
+            max_uncertainty_samples: 20_000,
         }
     }
 }

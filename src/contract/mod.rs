@@ -8,6 +8,7 @@
 
 pub mod answer;
 pub mod check;
+pub mod fields;
 pub mod impact;
 mod json;
 pub mod limits;

@@ -7,8 +7,8 @@
 //! [`crate::service::uncertainty`]'s.
 
 use super::check::Validator;
+use super::fields::{numeric_field_schemas, NumericField};
 use super::impact::{optional_count, parse_json, touches, typed, ImpactRequest, RequestError};
-use super::registry::{numeric_field_schemas, NumericField};
 use crate::domain::{FieldError, Num};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
@@ -414,7 +414,10 @@ mod tests {
     #[test]
     fn rules_name_their_fields() {
         let cases = [
-            (json!({"base": base(), "samples": 10, "vary": {}}), vec!["vary"]),
+            (
+                json!({"base": base(), "samples": 10, "vary": {}}),
+                vec!["vary"],
+            ),
             (
                 json!({"base": base(), "samples": 10,
                        "vary": {"contact.gamma": {"normal": {"mean": 0.6, "sd": -1}}}}),
@@ -446,7 +449,12 @@ mod tests {
             (
                 json!({"base": base(), "samples": 10, "seed": 4294967296u64,
                        "vary": {"contact.gamma": {"beta": {"a": 1}}}}),
-                vec!["seed", "vary.contact.gamma"],
+                // The validator's oneOf names the members of the closest form (the first).
+                vec![
+                    "seed",
+                    "vary.contact.gamma.beta",
+                    "vary.contact.gamma.normal",
+                ],
             ),
         ];
         for (body, want) in cases {

@@ -124,7 +124,10 @@ mod tests {
     #[test]
     fn every_value_falls_in_one_bin() {
         let values: Vec<f64> = (0..1000).map(|k| f64::from(k) / 999.0).collect();
-        assert_eq!((bins_for(8), bins_for(125), bins_for(1_000_000)), (5, 10, 60));
+        assert_eq!(
+            (bins_for(8), bins_for(125), bins_for(1_000_000)),
+            (5, 10, 60)
+        );
         let c = counts(&values, 0.0, 1.0, 20);
         assert_eq!(c.iter().sum::<usize>(), 1000);
         assert!(c.iter().all(|&k| k == 50), "{c:?}");

@@ -8,8 +8,8 @@ pub mod contact_pulse;
 pub mod impact;
 pub mod locus;
 pub mod roots;
-pub mod severity;
 pub mod sampling;
+pub mod severity;
 pub mod sweep;
 pub mod uncertainty;
 

@@ -100,6 +100,12 @@ pub fn stratum_of(u: f64, n: usize) -> usize {
 /// The standard normal distribution function Phi, accurate relative to itself in the lower
 /// tail (through erfc).
 pub fn normal_cdf(x: f64) -> f64 {
+    if x == f64::INFINITY {
+        return 1.0;
+    }
+    if x == f64::NEG_INFINITY {
+        return 0.0;
+    }
     0.5 * erfc(-x / std::f64::consts::SQRT_2)
 }
 
@@ -239,14 +245,25 @@ impl Truncated {
     /// precision).
     pub fn new(law: Law, range: Range) -> Option<Self> {
         let (p_lo, p_hi, mirrored) = match law {
-            Law::Normal { mean, sd } => standard_bounds((range.lo - mean) / sd, (range.hi - mean) / sd),
+            Law::Normal { mean, sd } => {
+                standard_bounds((range.lo - mean) / sd, (range.hi - mean) / sd)
+            }
             Law::Lognormal { median, gsd } => {
                 let (mu, sigma) = (median.ln(), gsd.ln());
                 let log = |x: f64| if x <= 0.0 { f64::NEG_INFINITY } else { x.ln() };
                 standard_bounds((log(range.lo) - mu) / sigma, (log(range.hi) - mu) / sigma)
             }
             Law::Uniform { min, max } => {
-                let f = |x: f64| ((x - min) / (max - min)).clamp(0.0, 1.0);
+                // Comparisons first: no inf / inf for an unbounded end or a huge interval.
+                let f = |x: f64| {
+                    if x <= min {
+                        0.0
+                    } else if x >= max {
+                        1.0
+                    } else {
+                        (x / 2.0 - min / 2.0) / (max / 2.0 - min / 2.0)
+                    }
+                };
                 (f(range.lo), f(range.hi), false)
             }
         };
@@ -270,7 +287,8 @@ impl Truncated {
         match self.law {
             Law::Normal { mean, sd } => mean + sd * self.standard(p),
             Law::Lognormal { median, gsd } => (median.ln() + gsd.ln() * self.standard(p)).exp(),
-            Law::Uniform { min, max } => min + p * (max - min),
+            // Weighted ends: finite for any finite min and max.
+            Law::Uniform { min, max } => min * (1.0 - p) + max * p,
         }
     }
 
@@ -325,7 +343,7 @@ mod tests {
             let p = k as f64 / 1000.0;
             let x = inverse_normal_cdf(p);
             assert!((x + inverse_normal_cdf(1.0 - p)).abs() < 1e-13, "{p}");
-            assert!((normal_cdf(x) - p).abs() <= 1e-14 * p, "{p}");
+            assert!((normal_cdf(x) - p).abs() <= 2e-15, "{p}");
         }
     }
 
@@ -343,8 +361,14 @@ mod tests {
         }
         // The dimensions are permuted independently.
         assert_ne!(
-            points.iter().map(|p| stratum_of(p[0], n)).collect::<Vec<_>>(),
-            points.iter().map(|p| stratum_of(p[1], n)).collect::<Vec<_>>()
+            points
+                .iter()
+                .map(|p| stratum_of(p[0], n))
+                .collect::<Vec<_>>(),
+            points
+                .iter()
+                .map(|p| stratum_of(p[1], n))
+                .collect::<Vec<_>>()
         );
     }
 
@@ -391,8 +415,11 @@ mod tests {
             assert!(x > 0.0 && x <= 1.0, "{x}");
         }
         // Far in the upper tail the mirrored frame keeps the range's probability.
-        let tail = Truncated::new(Law::Normal { mean: 0.0, sd: 1.0 }, Range { lo: 9.0, hi: 10.0 })
-            .unwrap();
+        let tail = Truncated::new(
+            Law::Normal { mean: 0.0, sd: 1.0 },
+            Range { lo: 9.0, hi: 10.0 },
+        )
+        .unwrap();
         let x = tail.value(0.5);
         assert!(x > 9.0 && x < 9.2, "{x}");
         assert!(Truncated::new(

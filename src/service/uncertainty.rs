@@ -8,7 +8,7 @@
 //! fields (e0 <= e_inf, thickness < radius, the bodies approach) is drawn again, first within
 //! its strata, then anywhere, deterministically; the answer counts those samples.
 
-use super::sampling::{latin_hypercube, in_stratum, stratum_of, Law, Range, Rng, Truncated};
+use super::sampling::{in_stratum, latin_hypercube, stratum_of, Law, Range, Rng, Truncated};
 use crate::contract::answer::ImpactResponse;
 use crate::contract::check::Validator;
 use crate::contract::uncertainty::{
@@ -88,7 +88,11 @@ pub fn draw(case: &UncertaintyCase, validator: &Validator) -> Result<Draws, Vec<
     // The base's own faults: those at the medians on fields that are not varied.
     let medians: Vec<f64> = (0..laws.len()).map(|j| value_of(j, 0.5)).collect();
     if let Err(found) = validate(&case.base, &paths, &medians, validator) {
-        let faults = base_faults(found.into_iter().filter(|e| !paths.contains(&e.field.as_str())));
+        let faults = base_faults(
+            found
+                .into_iter()
+                .filter(|e| !paths.contains(&e.field.as_str())),
+        );
         if !faults.is_empty() {
             return Err(faults);
         }
@@ -108,7 +112,11 @@ pub fn draw(case: &UncertaintyCase, validator: &Validator) -> Result<Draws, Vec<
     let mut jobs = Vec::with_capacity(n);
     let mut first_faults: Option<Vec<FieldError>> = None;
     for point in &strata {
-        let mut x: Vec<f64> = point.iter().enumerate().map(|(j, &u)| value_of(j, u)).collect();
+        let mut x: Vec<f64> = point
+            .iter()
+            .enumerate()
+            .map(|(j, &u)| value_of(j, u))
+            .collect();
         let mut result = validate(&case.base, &paths, &x, validator);
         if result.is_err() {
             redrawn += 1;
@@ -225,6 +233,59 @@ fn set(object: &mut Map<String, Value>, path: &str, value: f64) {
     }
 }
 
+/// What the statistics need of one solved sample's /impact answer (the answers themselves,
+/// histories included, are not kept: 10,000 of them would hold hundreds of megabytes).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampleFigures {
+    /// Peak force (N).
+    pub peak_force: f64,
+    /// Its time (s).
+    pub time_of_peak: f64,
+    /// Contact duration (s), `None` if the contact did not end.
+    pub contact_duration: Option<f64>,
+    /// Impulse (N s).
+    pub impulse: f64,
+    /// HIC15 of the rigid-head acceleration (1).
+    pub hic15: f64,
+    /// Every probability of every risk curve, curve by curve, lowest level first.
+    pub risk: Vec<f64>,
+}
+
+impl SampleFigures {
+    /// The figures of an /impact answer.
+    pub fn of(response: &ImpactResponse) -> Self {
+        let criteria = &response.severity.rigid_head_acceleration;
+        Self {
+            peak_force: response.peak_force,
+            time_of_peak: response.time_of_peak,
+            contact_duration: response.contact_duration,
+            impulse: response.impulse,
+            hic15: criteria.hic15.value,
+            risk: criteria
+                .risk
+                .iter()
+                .flat_map(|curve| curve.probabilities.iter().map(|p| p.probability))
+                .collect(),
+        }
+    }
+}
+
+/// The (curve name, level) of each entry of [`SampleFigures::risk`] in an /impact answer.
+pub fn risk_levels(response: &ImpactResponse) -> Vec<(String, String)> {
+    response
+        .severity
+        .rigid_head_acceleration
+        .risk
+        .iter()
+        .flat_map(|curve| {
+            curve
+                .probabilities
+                .iter()
+                .map(|p| (curve.name.clone(), p.level.clone()))
+        })
+        .collect()
+}
+
 /// The answer and the raw values the plot draws.
 #[derive(Debug, Clone)]
 pub struct Summary {
@@ -236,55 +297,42 @@ pub struct Summary {
     pub hic15: Vec<f64>,
 }
 
-/// The statistics of the answers (in sample order) of `draws`.
-pub fn summarise<'a>(
+/// The statistics of the samples of `draws`: `figures[i]` is sample i's (`None` if it has no
+/// answer), `levels` names the risk entries.
+pub fn summarise(
     case: &UncertaintyCase,
     draws: &Draws,
-    answers: impl IntoIterator<Item = Result<&'a ImpactResponse, &'a Problem>>,
+    figures: &[Option<SampleFigures>],
+    levels: &[(String, String)],
 ) -> Summary {
-    let mut solved: Vec<(usize, &ImpactResponse)> = Vec::new();
-    for (i, answer) in answers.into_iter().enumerate() {
-        if let Ok(response) = answer {
-            solved.push((i, response));
-        }
-    }
+    let solved: Vec<(usize, &SampleFigures)> = figures
+        .iter()
+        .enumerate()
+        .filter_map(|(i, f)| f.as_ref().map(|f| (i, f)))
+        .collect();
     let paths: Vec<&str> = case.varied.iter().map(|v| v.field.path.as_str()).collect();
-    let of = |unit: &str, figure: &dyn Fn(&ImpactResponse) -> Option<f64>| {
+    let of = |unit: &str, figure: &dyn Fn(&SampleFigures) -> Option<f64>| {
         let (samples, ys): (Vec<usize>, Vec<f64>) = solved
             .iter()
-            .filter_map(|&(i, r)| figure(r).map(|y| (i, y)))
+            .filter_map(|&(i, f)| figure(f).map(|y| (i, y)))
             .unzip();
         statistics(unit, &ys, &samples, &draws.values, &paths)
     };
-    let hic = |r: &ImpactResponse| r.severity.rigid_head_acceleration.hic15.value;
-    let curves = solved
-        .first()
-        .map(|(_, r)| r.severity.rigid_head_acceleration.risk.clone())
-        .unwrap_or_default();
-    let mut risk = Vec::new();
-    for (c, curve) in curves.iter().enumerate() {
-        for (l, level) in curve.probabilities.iter().enumerate() {
-            let probability = of("1", &|r| {
-                r.severity
-                    .rigid_head_acceleration
-                    .risk
-                    .get(c)
-                    .and_then(|curve| curve.probabilities.get(l))
-                    .map(|p| p.probability)
-            });
-            risk.push(RiskStatistics {
-                name: curve.name.clone(),
-                level: level.level.clone(),
-                probability,
-            });
-        }
-    }
+    let risk = levels
+        .iter()
+        .enumerate()
+        .map(|(k, (name, level))| RiskStatistics {
+            name: name.clone(),
+            level: level.clone(),
+            probability: of("1", &|f| f.risk.get(k).copied()),
+        })
+        .collect();
     let outputs = UncertaintyOutputs {
-        peak_force: of("N", &|r| Some(r.peak_force)),
-        time_of_peak: of("s", &|r| Some(r.time_of_peak)),
-        contact_duration: of("s", &|r| r.contact_duration),
-        impulse: of("N s", &|r| Some(r.impulse)),
-        hic15: of("1", &|r| Some(hic(r))),
+        peak_force: of("N", &|f| Some(f.peak_force)),
+        time_of_peak: of("s", &|f| Some(f.time_of_peak)),
+        contact_duration: of("s", &|f| f.contact_duration),
+        impulse: of("N s", &|f| Some(f.impulse)),
+        hic15: of("1", &|f| Some(f.hic15)),
         risk,
     };
     let truncated = paths
@@ -299,7 +347,7 @@ pub fn summarise<'a>(
         failed: draws.values.len() - solved.len(),
         contact_not_ended: solved
             .iter()
-            .filter(|(_, r)| r.contact_duration.is_none())
+            .filter(|(_, f)| f.contact_duration.is_none())
             .count(),
         truncated,
         redrawn: draws.redrawn,
@@ -307,8 +355,8 @@ pub fn summarise<'a>(
     };
     Summary {
         response,
-        peak_force: solved.iter().map(|(_, r)| r.peak_force).collect(),
-        hic15: solved.iter().map(|(_, r)| hic(r)).collect(),
+        peak_force: solved.iter().map(|(_, f)| f.peak_force).collect(),
+        hic15: solved.iter().map(|(_, f)| f.hic15).collect(),
     }
 }
 

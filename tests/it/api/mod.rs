@@ -19,3 +19,4 @@ mod severity;
 mod shutdown;
 mod slow_clients;
 mod sweep;
+mod uncertainty;
