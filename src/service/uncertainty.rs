@@ -25,7 +25,7 @@ const REDRAWS_ANYWHERE: usize = 48;
 
 /// Offset of the redraw generator's seed from the hypercube's: another stream, so that a
 /// redraw does not shift the other samples.
-const REDRAW_STREAM: u64 = 0x5EED_0F_4E_D4A3;
+const REDRAW_STREAM: u64 = 0x5EED_0F4E_D4A3_0000;
 
 /// The drawn samples of a request.
 #[derive(Debug, Clone)]
