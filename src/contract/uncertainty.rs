@@ -315,8 +315,8 @@ pub struct UncertaintyResponse {
     /// Number of samples drawn, a count (1), as asked.
     #[schema(example = 2000)]
     pub samples: usize,
-    /// The seed used (1).
-    #[schema(example = 7)]
+    /// The seed used, a dimensionless integer (1). Range: 0 to 4294967295.
+    #[schema(value_type = u64, minimum = 0, maximum = 4294967295u64, example = 7)]
     pub seed: u32,
     /// Samples with an answer, a count (1).
     #[schema(example = 2000)]
