@@ -82,9 +82,11 @@ pub fn request_schemas() -> Map<String, Value> {
         .and_then(Value::as_object_mut)
     {
         let distribution = serde_json::json!({"$ref": "#/components/schemas/Distribution"});
+        // Not `output.*`: no figure of the answer depends on the output times.
         let properties: Map<String, Value> = fields
             .iter()
             .filter_map(Value::as_str)
+            .filter(|path| !path.starts_with("output."))
             .map(|path| (path.to_owned(), distribution.clone()))
             .collect();
         vary.insert("properties".to_owned(), Value::Object(properties));

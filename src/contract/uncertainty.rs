@@ -41,16 +41,17 @@ use utoipa::ToSchema;
     "seed": 7
 }))]
 pub struct UncertaintyRequest {
-    /// The /impact request every sample starts from (its `output` and `head_mass` apply to
-    /// every sample). Its own values of the varied fields are ignored and may be absent.
-    /// Range: a valid /impact request once the varied fields are set; a fault on another
-    /// field is a 422 naming `base.<field>`.
+    /// The /impact request every sample starts from (its `head_mass` applies to every
+    /// sample; its `output` is checked but each sample is solved with the default output,
+    /// since no reported figure depends on it). Its own values of the varied fields are
+    /// ignored and may be absent. Range: a valid /impact request once the varied fields are
+    /// set; a fault on another field is a 422 naming `base.<field>`.
     #[schema(value_type = ImpactRequest)]
     pub base: Map<String, Value>,
     /// The distribution of each varied field, keyed by its JSON path in the base (no unit;
     /// each distribution is in its field's unit). Range: 1 or more of the numeric fields of
-    /// an /impact request, as listed; a draw outside the field's range is drawn again from
-    /// the distribution truncated to that range.
+    /// an /impact request but `output.*`, as listed; a draw outside the field's range comes
+    /// from the distribution truncated to that range.
     #[schema(value_type = Object)]
     pub vary: Map<String, Value>,
     /// Number of samples, a dimensionless count (1). Range: integer from 2 to

@@ -16,7 +16,7 @@ use crate::contract::uncertainty::{
     UncertaintyResponse,
 };
 use crate::contract::{ImpactRequest, Problem};
-use crate::domain::{FieldError, ImpactCase, Num};
+use crate::domain::{FieldError, ImpactCase, Num, OutputSpec};
 use serde_json::{Map, Value};
 
 /// Redraws of an invalid sample within its strata, then as many anywhere, before it fails.
@@ -197,7 +197,11 @@ fn base_faults(errors: impl Iterator<Item = FieldError>) -> Vec<FieldError> {
         .collect()
 }
 
-/// The base with field `paths[j]` set to `values[j]`, validated as an /impact request.
+/// The base with field `paths[j]` set to `values[j]`, validated as an /impact request, with
+/// the default output: none of the figures the answer reports depends on the output times, and
+/// the default grid is the one the severity criteria resample anyway, so each sample costs
+/// one ordinary solve whatever the base's `output` asks (and shares the cache entry of an
+/// /impact request without `output`).
 fn validate(
     base: &Map<String, Value>,
     paths: &[&str],
@@ -208,7 +212,11 @@ fn validate(
     for (path, &value) in paths.iter().zip(values) {
         set(&mut point, path, value);
     }
-    ImpactRequest::validate(&Value::Object(point), validator)
+    let case = ImpactRequest::validate(&Value::Object(point), validator)?;
+    Ok(
+        ImpactCase::new(case.scenario().clone(), OutputSpec::default())
+            .with_head_mass(case.head_mass()),
+    )
 }
 
 /// Sets `path` (`a` or `a.b`) of `object` to `value`; a missing or null parent is created, a
