@@ -37,7 +37,7 @@ use utoipa::ToSchema;
         "contact.tau_eps": {"lognormal": {"median": 1e-6, "gsd": 1.5}},
         "impactor.velocity": {"uniform": {"min": 3, "max": 5}}
     },
-    "samples": 2000,
+    "samples": 100,
     "seed": 7
 }))]
 pub struct UncertaintyRequest {
@@ -57,7 +57,7 @@ pub struct UncertaintyRequest {
     /// Number of samples, a dimensionless count (1). Range: integer from 2 to
     /// limits.max_uncertainty_samples.
     #[serde(deserialize_with = "super::impact::count")]
-    #[schema(minimum = 2, example = 2000)]
+    #[schema(minimum = 2, example = 100)]
     pub samples: u64,
     /// Seed of the random generator, a dimensionless integer (1): the same request with the
     /// same seed draws the same samples and answers the same bytes. Range: integer from 0 to
