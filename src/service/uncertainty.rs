@@ -213,10 +213,7 @@ fn validate(
         set(&mut point, path, value);
     }
     let case = ImpactRequest::validate(&Value::Object(point), validator)?;
-    Ok(
-        ImpactCase::new(case.scenario().clone(), OutputSpec::default())
-            .with_head_mass(case.head_mass()),
-    )
+    Ok(ImpactCase::new(*case.scenario(), OutputSpec::default()).with_head_mass(case.head_mass()))
 }
 
 /// Sets `path` (`a` or `a.b`) of `object` to `value`; a missing or null parent is created, a
