@@ -5,12 +5,15 @@
 
 FROM rust:1.95-slim-bookworm AS builder
 WORKDIR /src
-# Dependencies first, built against stub sources: a source edit then rebuilds only this crate.
+# Dependencies first, built against stub sources (the library, the binary and every [[bench]]
+# of Cargo.toml): a source edit then rebuilds only this crate.
 COPY Cargo.toml Cargo.lock ./
 RUN mkdir -p src benches \
     && echo 'fn main() {}' > src/main.rs \
     && touch src/lib.rs \
-    && for bench in solve batch severity; do echo 'fn main() {}' > "benches/$bench.rs"; done \
+    && for bench in $(awk '/^\[\[bench\]\]/ {b = 1; next} b && /^name/ {gsub(/"/, "", $3); print $3; b = 0}' Cargo.toml); do \
+         echo 'fn main() {}' > "benches/$bench.rs"; \
+       done \
     && cargo build --release --locked --bin head-impact \
     && rm -rf src benches
 COPY benches benches

@@ -279,22 +279,52 @@ pub async fn solve_in_order(
         .collect()
 }
 
-/// A hit when every item that reached the cache was served from it (and there was one):
-/// [`Tier::Redis`] if any of them came from Redis, else [`Tier::Memory`]; otherwise a miss.
+/// The tier that answered every item that reached the cache (and there was one): `Redis` if
+/// any came from Redis, `Memory` if all from memory, `Miss` if any was solved.
 pub fn all_hits(reports: &[ItemReport]) -> Tier {
-    let mut tier = Tier::Miss;
+    let mut tier = TierOfAll::default();
     for report in reports {
+        tier.add(report);
+    }
+    tier.tier()
+}
+
+/// [`all_hits`] folded one report at a time, for answers that are not kept.
+#[derive(Debug, Clone, Copy)]
+pub struct TierOfAll(Option<Tier>);
+
+impl Default for TierOfAll {
+    fn default() -> Self {
+        Self(Some(Tier::Miss))
+    }
+}
+
+impl TierOfAll {
+    /// Takes one more report into account.
+    pub fn add(&mut self, report: &ItemReport) {
         match report.cache {
-            Tier::Redis => tier = Tier::Redis,
-            Tier::Memory if tier == Tier::Miss => tier = Tier::Memory,
-            Tier::Memory => {}
+            Tier::Redis => {
+                if let Some(tier) = self.0.as_mut() {
+                    *tier = Tier::Redis;
+                }
+            }
+            Tier::Memory => {
+                if self.0 == Some(Tier::Miss) {
+                    self.0 = Some(Tier::Memory);
+                }
+            }
+            // An invalid item never reaches the cache.
             Tier::Miss => {
                 if !matches!(&report.answer, ItemAnswer::Failed(p) if p.kind == ProblemKind::InvalidRequest)
                 {
-                    return Tier::Miss;
+                    self.0 = None;
                 }
             }
         }
     }
-    tier
+
+    /// The tier of all the reports added.
+    pub fn tier(self) -> Tier {
+        self.0.unwrap_or(Tier::Miss)
+    }
 }

@@ -8,6 +8,7 @@
 
 pub mod answer;
 pub mod check;
+pub mod fields;
 pub mod impact;
 mod json;
 pub mod limits;
@@ -19,6 +20,7 @@ pub mod roots;
 pub mod severity;
 pub(crate) mod shown;
 pub mod sweep;
+pub mod uncertainty;
 
 pub use impact::{ImpactRequest, RequestError, ScenarioRequest};
 pub use limits::Limits;

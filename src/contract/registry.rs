@@ -1,13 +1,15 @@
 //! The schemas of every request type, with the configured limits written in: what
 //! [`Validator`] enforces and what the published document states.
 
-use super::check::{unit_of, Validator};
+use super::check::Validator;
+use super::fields::numeric_fields;
 use super::impact::{ImpactRequest, ScenarioRequest};
 use super::limits::Limits;
 use super::locus::LocusRequest;
 use super::many::BatchRequest;
 use super::severity::SeverityRequest;
 use super::sweep::SweepRequest;
+use super::uncertainty::{Distribution, UncertaintyRequest};
 use serde_json::{Map, Value};
 use utoipa::openapi::{RefOr, Schema};
 use utoipa::ToSchema;
@@ -53,6 +55,8 @@ pub fn request_schemas() -> Map<String, Value> {
     add::<SweepRequest>(&mut collected);
     add::<SeverityRequest>(&mut collected);
     add::<LocusRequest>(&mut collected);
+    add::<UncertaintyRequest>(&mut collected);
+    add::<Distribution>(&mut collected);
     let mut schemas = Map::new();
     for (name, schema) in collected {
         let value = serde_json::to_value(schema).expect("a schema serializes");
@@ -71,69 +75,23 @@ pub fn request_schemas() -> Map<String, Value> {
             parameter.insert("enum".to_owned(), Value::Array(fields.clone()));
         }
     }
+    // The keys of `vary` are the same field paths, each holding a distribution.
+    if let Some(vary) = schemas
+        .get_mut("UncertaintyRequest")
+        .and_then(|s| s.pointer_mut("/properties/vary"))
+        .and_then(Value::as_object_mut)
+    {
+        let distribution = serde_json::json!({"$ref": "#/components/schemas/Distribution"});
+        // Not `output.*`: no figure of the answer depends on the output times.
+        let properties: Map<String, Value> = fields
+            .iter()
+            .filter_map(Value::as_str)
+            .filter(|path| !path.starts_with("output."))
+            .map(|path| (path.to_owned(), distribution.clone()))
+            .collect();
+        vary.insert("properties".to_owned(), Value::Object(properties));
+        vary.insert("additionalProperties".to_owned(), Value::Bool(false));
+        vary.insert("minProperties".to_owned(), Value::from(1));
+    }
     schemas
-}
-
-/// The numeric leaves of the ImpactRequest schema, by path, with their units.
-fn numeric_fields(validator: &Validator) -> Vec<(String, String)> {
-    let mut out = Vec::new();
-    leaves(
-        validator,
-        validator.component("ImpactRequest"),
-        "",
-        &mut out,
-    );
-    out
-}
-
-fn leaves(validator: &Validator, schema: &Value, path: &str, out: &mut Vec<(String, String)>) {
-    let resolve = |schema: &Value| -> Value {
-        let mut schema = schema.clone();
-        while let Some(name) = schema
-            .get("$ref")
-            .and_then(Value::as_str)
-            .and_then(|r| r.rsplit('/').next())
-        {
-            schema = validator.component(name).clone();
-        }
-        schema
-    };
-    let schema = resolve(schema);
-    let alternatives = schema
-        .get("oneOf")
-        .or_else(|| schema.get("allOf"))
-        .and_then(Value::as_array);
-    if let Some(alternatives) = alternatives {
-        for alternative in alternatives {
-            leaves(validator, alternative, path, out);
-        }
-        return;
-    }
-    if let Some(properties) = schema.get("properties").and_then(Value::as_object) {
-        for (name, property) in properties {
-            let child = if path.is_empty() {
-                name.clone()
-            } else {
-                format!("{path}.{name}")
-            };
-            let resolved = resolve(property);
-            let numeric = match resolved.get("type") {
-                Some(Value::String(t)) => t == "number" || t == "integer",
-                Some(Value::Array(ts)) => ts.iter().any(|t| t == "number" || t == "integer"),
-                _ => false,
-            };
-            if numeric {
-                let unit = resolved
-                    .get("description")
-                    .and_then(Value::as_str)
-                    .and_then(unit_of)
-                    .unwrap_or("1");
-                if !out.iter().any(|(p, _)| *p == child) {
-                    out.push((child, unit.to_owned()));
-                }
-            } else {
-                leaves(validator, &resolved, &child, out);
-            }
-        }
-    }
 }

@@ -9,7 +9,9 @@ pub mod impact;
 pub mod locus;
 pub mod ndjson;
 pub mod roots;
+pub mod sampling;
 pub mod severity;
 pub mod sweep;
+pub mod uncertainty;
 
 pub use impact::impact;

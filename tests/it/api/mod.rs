@@ -22,3 +22,4 @@ mod shutdown;
 mod slow_clients;
 mod streamed;
 mod sweep;
+mod uncertainty;
