@@ -42,7 +42,7 @@ use tokio::sync::mpsc;
             body = UncertaintyResponse, content_type = "application/json",
             headers(
                 ("Vary" = String, description = "`accept` (and `accept-encoding`): the representation depends on `Accept`."),
-                ("Cache-Status" = String, description = "`head-impact; hit` when every valid sample was served from the cache, `head-impact; fwd=miss` otherwise."),
+                ("Cache-Status" = String, description = "`head-impact; hit; detail=memory` when every valid sample was served from the cache (`detail=redis` when some came from Redis), `head-impact; fwd=miss` otherwise."),
                 ("x-request-id" = String, description = "The request's id (the client's, or a new UUID).")
             )),
         (status = 422, description = "The request breaks rules of the contract, every violation in `errors` (`invalid-request`): a `vary` key not a numeric field, `vary` empty, a distribution's parameter out of range (`vary.contact.gamma.normal.sd`), a distribution with no probability within its field's range, `samples` beyond 2 to limits.max_uncertainty_samples, `seed` not an integer from 0 to 4294967295, unknown fields, or a fault of the base on a field it does not vary (`base.head.thickness`, ...).",
