@@ -108,7 +108,10 @@ async fn the_same_seed_gives_the_same_bytes_and_hits_the_cache() {
     assert_eq!(first.headers()["cache-status"], "head-impact; fwd=miss");
     let first = first.bytes().await.unwrap();
     let again = post(&app, &body).await;
-    assert_eq!(again.headers()["cache-status"], "head-impact; hit; detail=memory");
+    assert_eq!(
+        again.headers()["cache-status"],
+        "head-impact; hit; detail=memory"
+    );
     assert_eq!(again.bytes().await.unwrap(), first);
     body["seed"] = json!(8);
     let other = post(&app, &body).await.bytes().await.unwrap();
