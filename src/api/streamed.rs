@@ -55,25 +55,30 @@ where
     E: std::fmt::Display,
 {
     let deadline = Instant::now() + timeout;
+    let limit_ms = u64::try_from(timeout.as_millis()).unwrap_or(u64::MAX);
     let mut chunks = chunks;
-    let groups = Arc::new(Semaphore::new(GROUPS_IN_FLIGHT));
-    let answered = Arc::new(AtomicUsize::new(0));
-    let group_done = Arc::new(Notify::new());
-    let mut groups_sent = 0usize;
+    let mut out = Dispatcher {
+        state,
+        groups: Arc::new(Semaphore::new(GROUPS_IN_FLIGHT)),
+        group_done: Arc::new(Notify::new()),
+        answers,
+        answered: Arc::new(AtomicUsize::new(0)),
+        first_index: 0,
+        groups_sent: 0,
+        line_limit,
+        deadline,
+    };
     let mut splitter = LineSplitter::new(line_limit);
     let mut group: Vec<Line> = Vec::new();
-    let mut first_index = 0;
     let mut cut = None;
     let mut ended = false;
-    while !ended && !answers.is_closed() {
+    while !ended && !out.answers.is_closed() {
         // Wait for input only with nothing to solve; otherwise take what has already come.
         let next = if group.is_empty() {
             match tokio::time::timeout_at(deadline, chunks.next()).await {
                 Ok(next) => next,
                 Err(_) => {
-                    cut = Some(StreamCut::Timeout {
-                        limit_ms: u64::try_from(timeout.as_millis()).unwrap_or(u64::MAX),
-                    });
+                    cut = Some(StreamCut::Timeout { limit_ms });
                     break;
                 }
             }
@@ -81,28 +86,19 @@ where
             // Lines are waiting. With the solver idle they go at once (a client that sends
             // a line and waits for its answer gets it); with groups out, more input is taken
             // until one of them is done, so groups stay large while the solver is busy.
-            let busy = groups.available_permits() < GROUPS_IN_FLIGHT;
+            let busy = out.groups.available_permits() < GROUPS_IN_FLIGHT;
             let ready = match chunks.next().now_or_never() {
                 Some(next) => Some(next),
                 None if busy => tokio::select! {
                     next = tokio::time::timeout_at(deadline, chunks.next()) => next.ok(),
-                    () = group_done.notified() => None,
+                    () = out.group_done.notified() => None,
                 },
                 None => None,
             };
             match ready {
                 Some(next) => next,
                 None => {
-                    groups_sent += 1;
-                    dispatch(
-                        &state,
-                        &groups,
-                        &mut group,
-                        &mut first_index,
-                        (line_limit, deadline),
-                        (&answers, &answered, &group_done),
-                    )
-                    .await;
+                    out.send(&mut group).await;
                     continue;
                 }
             }
@@ -119,92 +115,101 @@ where
             std::mem::replace(&mut splitter, LineSplitter::new(line_limit)).finish(&mut group);
         }
         while group.len() >= GROUP_LINES || (ended && !group.is_empty()) {
-            groups_sent += 1;
-            dispatch(
-                &state,
-                &groups,
-                &mut group,
-                &mut first_index,
-                (line_limit, deadline),
-                (&answers, &answered, &group_done),
-            )
-            .await;
+            out.send(&mut group).await;
         }
     }
     // Every group out has answered once all the permits are back.
-    let _all = groups.acquire_many(GROUPS_IN_FLIGHT as u32).await;
-    if cut.is_none() && answered.load(Ordering::Relaxed) < first_index && !answers.is_closed() {
-        cut = Some(StreamCut::Timeout {
-            limit_ms: u64::try_from(timeout.as_millis()).unwrap_or(u64::MAX),
-        });
+    let _all = out.groups.acquire_many(GROUPS_IN_FLIGHT as u32).await;
+    let first_unread = out.first_index;
+    let unanswered = out.answered.load(Ordering::Relaxed) < first_unread;
+    if cut.is_none() && unanswered && !out.answers.is_closed() {
+        cut = Some(StreamCut::Timeout { limit_ms });
     }
     if let Some(why) = &cut {
         let last = BatchItemFailed {
-            index: first_index,
-            problem: stream_cut(first_index, why.clone()),
+            index: first_unread,
+            problem: stream_cut(first_unread, why.clone()),
         };
         let mut line = serde_json::to_vec(&last).unwrap_or_default();
         line.push(b'\n');
-        let _ = tokio::time::timeout(LAST_LINE_GRACE, answers.send(line)).await;
+        let _ = tokio::time::timeout(LAST_LINE_GRACE, out.answers.send(line)).await;
     }
-    tracing::debug!(lines = first_index, groups = groups_sent, "stream ended");
+    tracing::debug!(
+        lines = first_unread,
+        groups = out.groups_sent,
+        "stream ended"
+    );
     StreamEnd {
-        lines: first_index,
+        lines: first_unread,
         cut,
     }
 }
 
-/// Sends the first [`GROUP_LINES`] lines of `group` off to be solved, once a group slot is
-/// free (waiting for one is the back-pressure).
-async fn dispatch(
-    state: &AppState,
-    groups: &Arc<Semaphore>,
-    group: &mut Vec<Line>,
-    first_index: &mut usize,
-    (line_limit, deadline): (usize, Instant),
-    (answers, answered, group_done): (&mpsc::Sender<Vec<u8>>, &Arc<AtomicUsize>, &Arc<Notify>),
-) {
-    let take = group.len().min(GROUP_LINES);
-    let lines: Vec<Line> = group.drain(..take).collect();
-    let (offset, count) = (*first_index, lines.len());
-    *first_index += lines.len();
-    let Ok(slot) = groups.clone().acquire_owned().await else {
-        return;
-    };
-    let (state, answers, answered) = (state.clone(), answers.clone(), answered.clone());
-    let group_done = group_done.clone();
-    tokio::spawn(async move {
-        let parser = state.clone();
-        let jobs = match tokio::task::spawn_blocking(move || {
-            line_items(&lines, &parser.inner.contract, line_limit)
-        })
-        .await
-        {
-            Ok(jobs) => jobs,
-            Err(e) => {
-                tracing::error!(error = %e, "validating a group of lines failed");
-                vec![Err(Problem::internal()); count]
-            }
+/// Sends groups of lines off to be solved, and their answers to the client.
+struct Dispatcher {
+    state: AppState,
+    /// One permit a group being solved ([`GROUPS_IN_FLIGHT`]).
+    groups: Arc<Semaphore>,
+    /// Notified as each group is done.
+    group_done: Arc<Notify>,
+    answers: mpsc::Sender<Vec<u8>>,
+    /// Answer lines the client has taken.
+    answered: Arc<AtomicUsize>,
+    /// Index of the next line to be sent off.
+    first_index: usize,
+    groups_sent: usize,
+    line_limit: usize,
+    deadline: Instant,
+}
+
+impl Dispatcher {
+    /// Sends the first [`GROUP_LINES`] lines of `group` off to be solved, once a group slot is
+    /// free (waiting for one is the back-pressure).
+    async fn send(&mut self, group: &mut Vec<Line>) {
+        let take = group.len().min(GROUP_LINES);
+        let lines: Vec<Line> = group.drain(..take).collect();
+        let (offset, count) = (self.first_index, lines.len());
+        self.first_index += count;
+        self.groups_sent += 1;
+        let Ok(slot) = self.groups.clone().acquire_owned().await else {
+            return;
         };
-        let (sink, mut reports) = mpsc::unbounded_channel();
-        let solver_state = state.clone();
-        let solving = tokio::spawn(async move { solve_jobs(&solver_state, jobs, sink).await });
-        while let Some(mut report) = reports.recv().await {
-            report.index += offset;
-            let mut line = report.to_json();
-            line.push(b'\n');
-            // A client that stops reading is given until the deadline, no longer.
-            if !matches!(
-                tokio::time::timeout_at(deadline, answers.send(line)).await,
-                Ok(Ok(()))
-            ) {
-                break;
+        let (state, answers) = (self.state.clone(), self.answers.clone());
+        let (answered, group_done) = (self.answered.clone(), self.group_done.clone());
+        let (line_limit, deadline) = (self.line_limit, self.deadline);
+        tokio::spawn(async move {
+            let parser = state.clone();
+            let jobs = match tokio::task::spawn_blocking(move || {
+                line_items(&lines, &parser.inner.contract, line_limit)
+            })
+            .await
+            {
+                Ok(jobs) => jobs,
+                Err(e) => {
+                    tracing::error!(error = %e, "validating a group of lines failed");
+                    vec![Err(Problem::internal()); count]
+                }
+            };
+            let (sink, mut reports) = mpsc::unbounded_channel();
+            let solver_state = state.clone();
+            let solving = tokio::spawn(async move { solve_jobs(&solver_state, jobs, sink).await });
+            while let Some(mut report) = reports.recv().await {
+                report.index += offset;
+                let mut line = report.to_json();
+                line.push(b'\n');
+                // A client that stops reading is given until the deadline, no longer.
+                if !matches!(
+                    tokio::time::timeout_at(deadline, answers.send(line)).await,
+                    Ok(Ok(()))
+                ) {
+                    break;
+                }
+                answered.fetch_add(1, Ordering::Relaxed);
             }
-            answered.fetch_add(1, Ordering::Relaxed);
-        }
-        drop(reports);
-        let _ = solving.await;
-        drop(slot);
-        group_done.notify_one();
-    });
+            drop(reports);
+            let _ = solving.await;
+            drop(slot);
+            group_done.notify_one();
+        });
+    }
 }

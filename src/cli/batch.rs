@@ -42,15 +42,9 @@ pub fn run(settings: &Settings, file: &Path) -> ExitCode {
             }
         }
     };
-    let runtime = match tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()
-    {
+    let runtime = match super::runtime() {
         Ok(rt) => rt,
-        Err(e) => {
-            eprintln!("head-impact: cannot start the runtime: {e}");
-            return ExitCode::FAILURE;
-        }
+        Err(code) => return code,
     };
     let progress = Progress::new(size);
     let read_bytes = progress.read_bytes.clone();
