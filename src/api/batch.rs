@@ -157,13 +157,33 @@ async fn streamed_in(state: &AppState, request: Request) -> Response {
     let first = chunks.next().await;
     let chunks = futures_util::stream::iter(first).chain(chunks);
     let (line_limit, timeout) = (state.inner.body_limit, state.inner.stream_timeout);
-    // The stream counts against server.max_in_flight until its last line, not its head only.
-    let in_flight = request_permit;
     let stream = streamed::solve_stream(state.clone(), chunks, line_limit, timeout, answers);
     tokio::spawn(async move {
-        let _in_flight = in_flight;
+        // The stream counts against server.max_in_flight until its last line, not its head only.
+        let _in_flight = request_permit;
         stream.await
     });
+    ndjson_answer(lines)
+}
+
+/// The streamed answer of a batch sent whole: each item's line as soon as it is known.
+fn stream(state: &AppState, jobs: Vec<Result<ImpactCase, Problem>>) -> Response {
+    let (sink, mut reports) = mpsc::unbounded_channel();
+    let (lines_in, lines) = mpsc::channel(streamed::ANSWERS_QUEUED);
+    let solver_state = state.clone();
+    tokio::spawn(async move { solve_jobs(&solver_state, jobs, sink).await });
+    tokio::spawn(async move {
+        while let Some(report) = reports.recv().await {
+            if lines_in.send(report.to_line()).await.is_err() {
+                return;
+            }
+        }
+    });
+    ndjson_answer(lines)
+}
+
+/// An `application/x-ndjson` answer of `lines`: every line that is ready goes out in one frame.
+fn ndjson_answer(lines: mpsc::Receiver<Vec<u8>>) -> Response {
     let frames = futures_util::stream::unfold(lines, |mut lines| async move {
         let mut frame = lines.recv().await?;
         while frame.len() < FRAME_BYTES {
@@ -179,35 +199,6 @@ async fn streamed_in(state: &AppState, request: Request) -> Response {
         Body::from_stream(frames),
     )
         .into_response()
-}
-
-/// The streamed answer: every report that is ready goes out in one frame.
-fn stream(state: &AppState, jobs: Vec<Result<ImpactCase, Problem>>) -> Response {
-    let (sink, reports) = mpsc::unbounded_channel();
-    let solver_state = state.clone();
-    tokio::spawn(async move { solve_jobs(&solver_state, jobs, sink).await });
-    let lines = futures_util::stream::unfold(reports, |mut reports| async move {
-        let first = reports.recv().await?;
-        let mut frame = line(&first);
-        while frame.len() < FRAME_BYTES {
-            match reports.try_recv() {
-                Ok(report) => frame.extend_from_slice(&line(&report)),
-                Err(_) => break,
-            }
-        }
-        Some((Ok::<_, Infallible>(Bytes::from(frame)), reports))
-    });
-    (
-        [(header::CONTENT_TYPE, HeaderValue::from_static(NDJSON))],
-        Body::from_stream(lines),
-    )
-        .into_response()
-}
-
-fn line(report: &ItemReport) -> Vec<u8> {
-    let mut out = report.to_json();
-    out.push(b'\n');
-    out
 }
 
 /// The JSON array of the reports, in order.

@@ -67,6 +67,13 @@ impl ItemReport {
         out.push(b'}');
         out
     }
+
+    /// [`Self::to_json`] and a line ending: one line of an ndjson answer.
+    pub fn to_line(&self) -> Vec<u8> {
+        let mut line = self.to_json();
+        line.push(b'\n');
+        line
+    }
 }
 
 /// One distinct request of a batch and the positions it occupies.

@@ -64,7 +64,6 @@ where
         answers,
         answered: Arc::new(AtomicUsize::new(0)),
         first_index: 0,
-        groups_sent: 0,
         line_limit,
         deadline,
     };
@@ -134,11 +133,6 @@ where
         line.push(b'\n');
         let _ = tokio::time::timeout(LAST_LINE_GRACE, out.answers.send(line)).await;
     }
-    tracing::debug!(
-        lines = first_unread,
-        groups = out.groups_sent,
-        "stream ended"
-    );
     StreamEnd {
         lines: first_unread,
         cut,
@@ -157,7 +151,6 @@ struct Dispatcher {
     answered: Arc<AtomicUsize>,
     /// Index of the next line to be sent off.
     first_index: usize,
-    groups_sent: usize,
     line_limit: usize,
     deadline: Instant,
 }
@@ -170,7 +163,6 @@ impl Dispatcher {
         let lines: Vec<Line> = group.drain(..take).collect();
         let (offset, count) = (self.first_index, lines.len());
         self.first_index += count;
-        self.groups_sent += 1;
         let Ok(slot) = self.groups.clone().acquire_owned().await else {
             return;
         };
@@ -195,8 +187,7 @@ impl Dispatcher {
             let solving = tokio::spawn(async move { solve_jobs(&solver_state, jobs, sink).await });
             while let Some(mut report) = reports.recv().await {
                 report.index += offset;
-                let mut line = report.to_json();
-                line.push(b'\n');
+                let line = report.to_line();
                 // A client that stops reading is given until the deadline, no longer.
                 if !matches!(
                     tokio::time::timeout_at(deadline, answers.send(line)).await,
