@@ -60,6 +60,23 @@ impl SmoothPulse for ContactPulse<'_> {
     fn integral(&self, t1: f64, t2: f64) -> f64 {
         self.solution.force_integral(t1, t2, self.contact_end) * self.scale
     }
+    fn window(&self, t1: f64, t2: f64) -> ((f64, f64), (f64, f64), f64) {
+        // Inside the contact the cut-offs do not apply: one pass of the solver gives all three.
+        if t1 > 0.0 && t1 <= t2 && !matches!(self.contact_end, Some(end) if t2 >= end) {
+            let w = self.solution.force_window(t1, t2);
+            let scale = self.scale;
+            return (
+                (w.start.0 * scale, w.start.1 * scale),
+                (w.end.0 * scale, w.end.1 * scale),
+                w.integral * scale,
+            );
+        }
+        (
+            self.acceleration_and_rate(t1),
+            self.acceleration_and_rate(t2),
+            self.integral(t1, t2),
+        )
+    }
 }
 
 /// Every [`GUESS_STRIDE`]-th sample of `pulse`, and its last sample.

@@ -142,6 +142,18 @@ struct PoleTerm {
     weight: f64,
 }
 
+/// The model force at both ends of a window and its integral over it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceWindow {
+    /// (F (N), dF/dt (N/s)) at the window's start.
+    pub start: (f64, f64),
+    /// (F (N), dF/dt (N/s)) at the window's end.
+    pub end: (f64, f64),
+    /// Integral of F over the window (N s).
+    pub integral: f64,
+}
+
+thread_local! { pub static JETS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) }; }
 /// Horizon in scaled time.
 const HORIZON: f64 = 200.0;
 /// Nodes with s tau beyond this contribute less than e^-40 of their weight.
@@ -357,6 +369,7 @@ impl Solution {
 
     /// G, G', G'' at scaled time tau >= 0.
     fn jet(&self, tau: f64) -> Jet {
+        JETS.with(|j| j.set(j.get() + 1));
         let mut jet = Jet {
             value: 0.0,
             slope: 0.0,
@@ -438,6 +451,63 @@ impl Solution {
             partial[0] += c / s * (decay(s * from) - decay(s * to));
         }
         total + partial.iter().sum::<f64>()
+    }
+
+    /// G and G' at `from` and `to` and the integral of G over [from, to], 0 < from <= to: the
+    /// three need the same exponentials, so one pass over the terms serves them all.
+    fn window_between(&self, from: f64, to: f64) -> (Jet, Jet, f64) {
+        let mut start = Jet {
+            value: 0.0,
+            slope: 0.0,
+            curvature: 0.0,
+        };
+        let mut end = start;
+        let mut total = 0.0;
+        for term in &self.terms {
+            let e_from = term.residue * (term.q * from).exp() * term.weight;
+            let e_to = term.residue * (term.q * to).exp() * term.weight;
+            start.value += e_from.re;
+            start.slope += (e_from * term.q).re;
+            end.value += e_to.re;
+            end.slope += (e_to * term.q).re;
+            total += ((e_to - e_from) / term.q).re;
+        }
+        let active = self
+            .cut
+            .s
+            .partition_point(|&s| s * from <= NEGLIGIBLE_DECAY);
+        let (s, c) = (&self.cut.s[..active], &self.cut.c[..active]);
+        let mut lanes = [[0.0f64; LANES]; 5];
+        let whole = active - active % LANES;
+        for (s, c) in s[..whole]
+            .chunks_exact(LANES)
+            .zip(c[..whole].chunks_exact(LANES))
+        {
+            for lane in 0..LANES {
+                let e_from = c[lane] * decay(s[lane] * from);
+                let e_to = c[lane] * decay(s[lane] * to);
+                lanes[0][lane] += e_from;
+                lanes[1][lane] -= e_from * s[lane];
+                lanes[2][lane] += e_to;
+                lanes[3][lane] -= e_to * s[lane];
+                lanes[4][lane] += (e_from - e_to) / s[lane];
+            }
+        }
+        for (&s, &c) in s[whole..].iter().zip(&c[whole..]) {
+            let e_from = c * decay(s * from);
+            let e_to = c * decay(s * to);
+            lanes[0][0] += e_from;
+            lanes[1][0] -= e_from * s;
+            lanes[2][0] += e_to;
+            lanes[3][0] -= e_to * s;
+            lanes[4][0] += (e_from - e_to) / s;
+        }
+        let sum = |k: usize| lanes[k].iter().sum::<f64>();
+        start.value += sum(0);
+        start.slope += sum(1);
+        end.value += sum(2);
+        end.slope += sum(3);
+        (start, end, total + sum(4))
     }
 
     /// Scaled force on the grid k * step, k = 0..count, by recurrences on the exponentials.
@@ -603,6 +673,19 @@ impl Solution {
         let (from, to) = (clamp(t1), clamp(t2));
         let sign = if to >= from { 1.0 } else { -1.0 };
         sign * self.integral_between(from.min(to), from.max(to)) * self.force_scale / self.omega
+    }
+
+    /// F and dF/dt (N, N/s) of the model force at `t1` and at `t2`, and the integral of F over
+    /// [t1, t2] (N s), for 0 < t1 <= t2 (s): the three of [`Self::model_force_and_rate`] twice
+    /// and [`Self::force_integral`] from one pass over the terms.
+    pub fn force_window(&self, t1: f64, t2: f64) -> ForceWindow {
+        let (start, end, integral) = self.window_between(t1 * self.omega, t2 * self.omega);
+        let rate = self.force_scale * self.omega;
+        ForceWindow {
+            start: (start.value * self.force_scale, start.slope * rate),
+            end: (end.value * self.force_scale, end.slope * rate),
+            integral: integral * self.force_scale / self.omega,
+        }
     }
 
     /// Contact force (N) at t_k = k * step, k = 0..samples; zero from `contact_end` on.

@@ -77,24 +77,33 @@ impl Panel {
     }
 }
 
-fn panel(h: &impl Fn(f64) -> f64, lo: f64, hi: f64) -> Panel {
+/// The integrand at the 15 abscissas of a panel, all at once (so that its loop vectorises).
+type Integrand<'a> = dyn Fn(&[f64; 15], &mut [f64; 15]) + 'a;
+
+fn panel(h: &Integrand<'_>, lo: f64, hi: f64) -> Panel {
     let centre = 0.5 * (lo + hi);
     let half = 0.5 * (hi - lo);
     let mut nodes = [(0.0, 0.0); 15];
     let mut gauss_nodes = [(0.0, 0.0); 7];
     let mut weights = [0.0; 15];
+    let mut abscissas = [0.0; 15];
     let mut values = [0.0; 15];
     let mut gauss = 0.0;
     // Ascending abscissas: -x_0 .. -x_6, 0, x_6 .. x_0 (x_i from the end of KRONROD_NODES).
+    let side = |k: usize| if k < 7 { (k, -1.0) } else { (14 - k, 1.0) };
+    for (k, x) in abscissas.iter_mut().enumerate() {
+        let (i, sign) = side(k);
+        *x = centre + sign * half * KRONROD_NODES[i];
+    }
+    h(&abscissas, &mut values);
     let mut g = 0;
     for k in 0..15 {
-        let (i, sign) = if k < 7 { (k, -1.0) } else { (14 - k, 1.0) };
-        let x = centre + sign * half * KRONROD_NODES[i];
-        let value = h(x);
+        let (i, _) = side(k);
+        let x = abscissas[k];
+        let value = values[k];
         let weight = KRONROD_WEIGHTS[i] * half;
         nodes[k] = (x, weight * value);
         weights[k] = weight;
-        values[k] = value;
         if i % 2 == 1 {
             let contribution = GAUSS_WEIGHTS[i / 2] * half * value;
             gauss_nodes[g] = (x, contribution);
@@ -211,11 +220,22 @@ pub(crate) fn cut_rule(
     splits: &[f64],
     windows: &[Window],
 ) -> Result<CutRule, SolveError> {
+    let outside_windows = |x: f64| !windows.iter().any(|w| (x - w.centre).abs() < w.half_width);
     let h = |x: f64| {
-        if windows.iter().any(|w| (x - w.centre).abs() < w.half_width) {
-            0.0
-        } else {
+        if outside_windows(x) {
             transform.cut_density_log(x)
+        } else {
+            0.0
+        }
+    };
+    let h_panel = |x: &[f64; 15], out: &mut [f64; 15]| {
+        transform.cut_density_log_many(x, out);
+        if !windows.is_empty() {
+            for (out, &x) in out.iter_mut().zip(x) {
+                if !outside_windows(x) {
+                    *out = 0.0;
+                }
+            }
         }
     };
     let mut features = features.to_vec();
@@ -275,7 +295,10 @@ pub(crate) fn cut_rule(
     edges.sort_by(f64::total_cmp);
     edges.dedup_by(|a, b| (*a - *b).abs() < 1e-14 * (1.0 + a.abs()));
 
-    let mut panels: Vec<Panel> = edges.windows(2).map(|w| panel(&h, w[0], w[1])).collect();
+    let mut panels: Vec<Panel> = edges
+        .windows(2)
+        .map(|w| panel(&h_panel, w[0], w[1]))
+        .collect();
     let max_panels = 400;
     // Panels this narrow resolve nothing more in double precision (the spike of a zero at
     // distance d from the lip is d wide); their error estimate is rounding noise.
@@ -309,8 +332,8 @@ pub(crate) fn cut_rule(
             });
         let p = panels.swap_remove(worst);
         let mid = 0.5 * (p.lo + p.hi);
-        panels.push(panel(&h, p.lo, mid));
-        panels.push(panel(&h, mid, p.hi));
+        panels.push(panel(&h_panel, p.lo, mid));
+        panels.push(panel(&h_panel, mid, p.hi));
     }
     // Panels whose Gauss rule is already good enough (the tails, mostly) keep only their 7
     // Gauss nodes: fewer terms in every later sum, within half the tolerance overall.
@@ -395,7 +418,12 @@ mod tests {
                 }
             };
             let expected = exact(degree) + 0.5 * exact(degree.saturating_sub(1));
-            let p = panel(&f, -1.0, 1.0);
+            let batch = |x: &[f64; 15], out: &mut [f64; 15]| {
+                for (out, &x) in out.iter_mut().zip(x) {
+                    *out = f(x);
+                }
+            };
+            let p = panel(&batch, -1.0, 1.0);
             let gauss: f64 = (0..4)
                 .map(|i| {
                     let x = KRONROD_NODES[2 * i + 1];

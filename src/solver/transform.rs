@@ -200,26 +200,31 @@ impl Transform {
     /// The point is built on the upper lip explicitly (arg q = +pi, q^g = s^g e^{i g pi}), never
     /// by rounding e^{i pi}, which may land on the lower lip. Real arithmetic throughout: on the
     /// lip only rho is complex.
+    #[inline(always)]
     pub fn cut_density_log(&self, x: f64) -> f64 {
-        let s = x.exp();
-        let sg = (self.gamma * x).exp();
+        let s = super::decay::exp(x);
+        let sg = super::decay::exp(self.gamma * x);
         // 1 + c q^g, and rho = xi + (1 - xi) / (1 + c q^g).
         let den_re = 1.0 + self.c * sg * self.lip_cos;
         let den_im = self.c * sg * self.lip_sin;
         let scale = (1.0 - self.xi) / (den_re * den_re + den_im * den_im);
         let rho_re = self.xi + scale * den_re;
         let rho_im = -scale * den_im;
-        let p: f64 = self
-            .p_coefficients()
-            .iter()
-            .rev()
-            .fold(0.0, |acc, &c| acc * -s + c);
+        // All four coefficients (p[3] = 0 for the reduced form): a fixed trip count vectorises.
+        let p: f64 = self.p.iter().rev().fold(0.0, |acc, &c| acc * -s + c);
         let d_re = rho_re * p + (self.l[0] - s * self.l[1]);
         let d_im = rho_im * p;
         let m = self.m[0] - s * self.m[1];
         // Im(m / d) = -m Im(d) / |d|^2 for real m.
         let im = -m * d_im / (d_re * d_re + d_im * d_im);
         -im * s / std::f64::consts::PI
+    }
+
+    /// [`Self::cut_density_log`] at each of `x`, into `out`: one loop that vectorises.
+    pub fn cut_density_log_many<const N: usize>(&self, x: &[f64; N], out: &mut [f64; N]) {
+        for (out, &x) in out.iter_mut().zip(x) {
+            *out = self.cut_density_log(x);
+        }
     }
 
     /// The polynomial of the gamma = 1 case: f(q) = P(q)(1 + a q) + L(q)(1 + c q), numerator
