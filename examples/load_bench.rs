@@ -5,7 +5,11 @@
 //! request after the first is a cache hit) or `distinct` (POST /impact, a new impactor
 //! velocity per request: every request is a cache miss and a solve). Each of CONNECTIONS
 //! workers sends one request at a time on its own keep-alive connection for SECONDS seconds.
-//! Prints one Markdown table row: scenario, requests/s, p50 and p99 latency (ms), errors.
+//! `batch` posts POST /impact/batch requests of 400 distinct items each. `inprocess` needs no
+//! server (URL is ignored): it times `head_impact::service::impact` on distinct-velocity
+//! requests, one thread, the work each uncached POST /impact does besides HTTP and JSON.
+//! Prints one Markdown table row: scenario, requests/s (items/s for batch), p50 and p99
+//! latency (ms), errors; then a line `completed N` (requests, or batch items).
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -32,6 +36,10 @@ async fn main() {
     let seconds: f64 = args[3].parse().expect("SECONDS");
     let connections: usize = args[4].parse().expect("CONNECTIONS");
     let template = Arc::new(body_template());
+    if scenario == "inprocess" {
+        in_process(&template, seconds);
+        return;
+    }
     let cached_body = Arc::new(template.replace("\"VELOCITY\"", "3.0"));
     // Distinct velocities from run to run, so that no run hits an earlier run's cache.
     let offset = SystemTime::now()
@@ -69,6 +77,19 @@ async fn main() {
                             .header("content-type", "application/json")
                             .body(template.replace("\"VELOCITY\"", &format!("{velocity:?}")))
                     }
+                    "batch" => {
+                        let first = counter.fetch_add(BATCH_ITEMS, Ordering::Relaxed) as f64;
+                        let items: Vec<String> = (0..BATCH_ITEMS)
+                            .map(|k| {
+                                let velocity = 3.0 + offset + (first + k as f64) * 1e-7;
+                                template.replace("\"VELOCITY\"", &format!("{velocity:?}"))
+                            })
+                            .collect();
+                        client
+                            .post(format!("{base}/impact/batch"))
+                            .header("content-type", "application/json")
+                            .body(format!("[{}]", items.join(",")))
+                    }
                     other => panic!("unknown scenario {other}"),
                 };
                 let t = Instant::now();
@@ -102,11 +123,49 @@ async fn main() {
             latencies[i] as f64 / 1000.0
         }
     };
+    let per_request = if scenario == "batch" { BATCH_ITEMS } else { 1 };
+    let completed = latencies.len() as u64 * per_request;
     println!(
         "| {scenario} | {:.0} | {:.3} | {:.3} | {} |",
-        latencies.len() as f64 / elapsed,
+        completed as f64 / elapsed,
         quantile(0.50),
         quantile(0.99),
         errors.load(Ordering::Relaxed)
     );
+    println!("completed {completed}");
+}
+
+/// Items of one `batch` request.
+const BATCH_ITEMS: u64 = 400;
+
+/// `inprocess`: service::impact on distinct requests for SECONDS, one thread.
+fn in_process(template: &str, seconds: f64) {
+    use head_impact::contract::{Contract, ImpactRequest, Limits};
+    let contract = Contract::new(Limits::default());
+    let cases: Vec<_> = (0..1000)
+        .map(|k| {
+            let body = template.replace("\"VELOCITY\"", &format!("{:?}", 3.0 + k as f64 * 1e-7));
+            ImpactRequest::from_json_slice(body.as_bytes(), &contract.validator).expect("valid")
+        })
+        .collect();
+    let mut latencies = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs_f64(seconds);
+    let started = Instant::now();
+    while Instant::now() < deadline {
+        for case in &cases {
+            let t = Instant::now();
+            std::hint::black_box(head_impact::service::impact(std::hint::black_box(case)).ok());
+            latencies.push(t.elapsed().as_nanos() as u64);
+        }
+    }
+    let elapsed = started.elapsed().as_secs_f64();
+    latencies.sort_unstable();
+    let at = |q: f64| latencies[((latencies.len() - 1) as f64 * q).round() as usize] as f64 / 1e6;
+    println!(
+        "| inprocess | {:.0} | {:.3} | {:.3} | 0 |",
+        latencies.len() as f64 / elapsed,
+        at(0.5),
+        at(0.99)
+    );
+    println!("completed {}", latencies.len());
 }

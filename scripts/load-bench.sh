@@ -9,7 +9,10 @@
 #   health    GET /health
 #   cached    POST /impact with one body (every request after the first is a cache hit)
 #   distinct  POST /impact with a new parameter set per request (cache misses: one solve each)
-# then the ratios to /health (targets: cached >= 0.70, distinct >= 0.30).
+#   batch     POST /impact/batch with 400 distinct items a request
+# then the ratios to /health, and the server's own CPU time (utime + stime of its process,
+# from /proc/PID/stat) per uncached request and per batch item, against the median time of
+# the same computation in-process (`inprocess`: service::impact, one thread, no HTTP/JSON).
 # The same closed-loop generator drives all three, so the ratios compare like with like.
 # If `oha` is on PATH (cargo install oha --locked), it also measures health and cached.
 set -euo pipefail
@@ -30,18 +33,36 @@ echo "# head-impact load benchmark: $connections connections, ${seconds} s per s
 echo
 echo "| scenario | requests/s | p50 (ms) | p99 (ms) | errors |"
 echo "|---|---:|---:|---:|---:|"
+# CPU seconds (user + system) the server process has used so far.
+server_cpu() {
+  awk -v tick="$(getconf CLK_TCK)" '{sub(/^.*\) /, ""); print ($12 + $13) / tick}' "/proc/$server/stat"
+}
 rows=()
-for scenario in health cached distinct; do
-  row=$("$bench_bin" "$url" "$scenario" "$seconds" "$connections")
+declare -A cpu_per
+for scenario in health cached distinct batch; do
+  before=$(server_cpu)
+  out=$("$bench_bin" "$url" "$scenario" "$seconds" "$connections")
+  after=$(server_cpu)
+  row=$(head -1 <<<"$out")
+  completed=$(awk '/^completed/ {print $2}' <<<"$out")
+  cpu_per[$scenario]=$(awk -v a="$after" -v b="$before" -v n="$completed" 'BEGIN {printf "%.1f", (a - b) / n * 1e6}')
   rows+=("$row")
   echo "$row"
 done
+inprocess=$("$bench_bin" "$url" inprocess "$seconds" 1 | head -1)
+echo "$inprocess"
 rate() { echo "$1" | awk -F'|' '{gsub(/ /,"",$3); print $3}'; }
 h=$(rate "${rows[0]}"); c=$(rate "${rows[1]}"); d=$(rate "${rows[2]}")
 echo
 awk -v h="$h" -v c="$c" -v d="$d" 'BEGIN {
   printf "cached / health   = %.2f (target >= 0.70) %s\n", c/h, (c/h >= 0.70 ? "ok" : "MISSED");
   printf "distinct / health = %.2f (target >= 0.30) %s\n", d/h, (d/h >= 0.30 ? "ok" : "MISSED");
+}'
+p50_us=$(echo "$inprocess" | awk -F'|' '{gsub(/ /,"",$4); print $4 * 1000}')
+echo
+awk -v d="${cpu_per[distinct]}" -v b="${cpu_per[batch]}" -v p="$p50_us" 'BEGIN {
+  printf "server CPU per uncached POST /impact = %.1f us = %.2f x in-process impact (%.1f us median; target <= 1.5)\n", d, d/p, p;
+  printf "server CPU per batch item            = %.1f us = %.2f x in-process impact (target <= 1.3)\n", b, b/p;
 }'
 
 if command -v oha >/dev/null 2>&1; then
