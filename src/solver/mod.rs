@@ -418,10 +418,27 @@ impl Solution {
             let growth = (term.q * tau).exp() - 1.0;
             total += (term.residue * growth / term.q).re * term.weight;
         }
-        for (&s, &c) in self.cut.s.iter().zip(&self.cut.c) {
+        // 1 - e^{-s tau} by exp_m1 where it is small (s ascending); above 1/2 the difference
+        // with the vectorising `decay` is exact to a few ulp.
+        let small = self.cut.s.partition_point(|&s| s * tau < 0.5);
+        for (&s, &c) in self.cut.s[..small].iter().zip(&self.cut.c) {
             total += c * -(-s * tau).exp_m1() / s;
         }
-        total
+        let (s, c) = (&self.cut.s[small..], &self.cut.c[small..]);
+        let mut partial = [0.0f64; LANES];
+        let whole = s.len() - s.len() % LANES;
+        for (s, c) in s[..whole]
+            .chunks_exact(LANES)
+            .zip(c[..whole].chunks_exact(LANES))
+        {
+            for lane in 0..LANES {
+                partial[lane] += c[lane] * (1.0 - decay(s[lane] * tau)) / s[lane];
+            }
+        }
+        for (&s, &c) in s[whole..].iter().zip(&c[whole..]) {
+            partial[0] += c * (1.0 - decay(s * tau)) / s;
+        }
+        total + partial.iter().sum::<f64>()
     }
 
     /// Integral of G over [from, to], 0 <= from <= to: the same sums as [`Self::integral`]
