@@ -153,7 +153,6 @@ pub struct ForceWindow {
     pub integral: f64,
 }
 
-thread_local! { pub static JETS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) }; }
 /// Horizon in scaled time.
 const HORIZON: f64 = 200.0;
 /// Nodes with s tau beyond this contribute less than e^-40 of their weight.
@@ -369,7 +368,6 @@ impl Solution {
 
     /// G, G', G'' at scaled time tau >= 0.
     fn jet(&self, tau: f64) -> Jet {
-        JETS.with(|j| j.set(j.get() + 1));
         let mut jet = Jet {
             value: 0.0,
             slope: 0.0,
