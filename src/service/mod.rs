@@ -5,6 +5,7 @@
 
 pub mod batch;
 pub mod contact_pulse;
+pub mod fit;
 pub mod impact;
 pub mod locus;
 pub mod ndjson;
