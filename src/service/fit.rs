@@ -32,7 +32,8 @@
 
 use super::impact::impact;
 use crate::contract::answer::ImpactResponse;
-use crate::contract::fit::{FitCase, FitField, FitResponse, FittedParameter};
+use crate::contract::fit::{FitCase, FitField, FitRequest, FitResponse, FittedParameter};
+use crate::contract::{Contract, Problem};
 use crate::contract::impact::ContactParameters;
 use crate::domain::{Contact, ImpactCase, OutputSpec, Scenario};
 use crate::service::sampling::inverse_normal_cdf;
@@ -443,6 +444,20 @@ fn t_975(dof: usize) -> f64 {
     z + (z3 + z) / (4.0 * n)
         + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * n * n)
         + (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * n * n * n)
+}
+
+/// Parses, validates and fits one request body: the exact bytes of a 200 answer of
+/// `POST /fit`, or the problem it would answer. This is `head-impact fit`.
+///
+/// # Errors
+/// The [`Problem`] of a malformed (400) or invalid (422) body, or of a solver refusal (422).
+pub fn fit_body(body: &[u8], contract: &Contract) -> Result<Vec<u8>, Problem> {
+    let case = FitRequest::from_json_slice(body, &contract.validator, contract.limits.max_times)?;
+    let response = fit(&case)?;
+    serde_json::to_vec(&response).map_err(|e| {
+        tracing::error!(error = %e, "cannot serialize the answer");
+        Problem::internal()
+    })
 }
 
 /// Fits a validated request.
