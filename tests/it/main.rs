@@ -7,10 +7,12 @@
 //! - [`validation`]: request validation below HTTP.
 //! - [`fuzz_fields`]: solver fuzzing below HTTP.
 //! - [`severity`]: the injury criteria below HTTP.
+//! - [`fit`]: the parameter fit below HTTP.
 
 mod common;
 
 mod api;
+mod fit;
 mod fuzz_fields;
 mod independent;
 mod reference;
