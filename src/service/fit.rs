@@ -184,7 +184,7 @@ fn parameter(field: FitField) -> Parameter {
 }
 
 /// The problem: data, weights and the fixed part of the scenario.
-struct Problem<'a> {
+struct Search<'a> {
     case: &'a FitCase,
     map: Map,
     weights: Vec<f64>,
@@ -199,7 +199,7 @@ struct Evaluation {
     cost: f64,
 }
 
-impl Problem<'_> {
+impl Search<'_> {
     fn scenario(&self, v: &Values) -> Option<Scenario> {
         let base = self.case.case.scenario();
         let contact = Contact::new(v.radius, v.e0, v.e_inf, v.gamma, v.tau_eps).ok()?;
@@ -261,7 +261,7 @@ struct Refined {
 }
 
 /// Levenberg-Marquardt from z.
-fn refine(problem: &Problem<'_>, start: Vec<f64>) -> Option<Refined> {
+fn refine(problem: &Search<'_>, start: Vec<f64>) -> Option<Refined> {
     let mut z = start;
     let (mut current, mut jz) = problem.at(&z)?;
     let p = z.len();
@@ -476,7 +476,7 @@ pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
         Some(sigma) => sigma.iter().map(|s| 1.0 / s).collect(),
         None => vec![1.0; case.time.len()],
     };
-    let problem = Problem { case, map, weights };
+    let problem = Search { case, map, weights };
     let candidates = starts(case, &problem.map);
     let mut scored: Vec<(f64, Vec<f64>)> = candidates
         .iter()
@@ -579,7 +579,7 @@ struct Uncertainty {
 }
 
 /// Covariance, intervals and identifiability at the end point (see the module's notes).
-fn uncertainty(problem: &Problem<'_>, at: &Evaluation) -> Uncertainty {
+fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty {
     let fit = &problem.map.fit;
     let p = fit.len();
     let n = at.residuals.len();
