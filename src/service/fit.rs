@@ -43,6 +43,11 @@ use nalgebra::{DMatrix, DVector};
 
 /// Iterations of one refinement at most.
 const MAX_ITERATIONS: usize = 200;
+/// Largest change of one search coordinate in one step.
+const MAX_STEP: f64 = 2.0;
+/// A logistic coordinate beyond this is at its bound (e0 / e_inf or gamma within 3e-7 of 0
+/// or 1): the search ran into a degenerate corner, and the grid is tried as well.
+const SATURATED: f64 = 15.0;
 /// Starts refined when some starts are omitted.
 const REFINED_STARTS: usize = 3;
 
@@ -289,7 +294,13 @@ fn refine(problem: &Search<'_>, start: Vec<f64>) -> Option<Refined> {
             nu *= 2.0;
             continue;
         };
-        let step = cholesky.solve(&(-&g));
+        let mut step = cholesky.solve(&(-&g));
+        // At most a factor e^2 per step in any coordinate: a far jump lands in a degenerate
+        // region (e0 -> 0, gamma -> 0) more often than near the minimum.
+        let longest = step.amax();
+        if longest > MAX_STEP {
+            step *= MAX_STEP / longest;
+        }
         let size = z.iter().map(|v| v.abs()).fold(1.0f64, f64::max);
         if step.amax() <= 1e-12 * size {
             return Some(Refined {
@@ -477,7 +488,40 @@ pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
         None => vec![1.0; case.time.len()],
     };
     let problem = Search { case, map, weights };
-    let candidates = starts(case, &problem.map);
+    let mut best = refine_from(&problem, starts(case, &problem.map));
+    // From given starts, an end in a degenerate corner (or no convergence): try the grid too.
+    let cornered = |r: &Refined| {
+        let z = problem.map.coordinates(&r.evaluation.values);
+        !r.converged
+            || problem.map.fit.iter().zip(&z).any(|(f, z)| {
+                matches!(f, FitField::E0 | FitField::EInf | FitField::Gamma | FitField::Radius)
+                    && (z.abs() > SATURATED || !z.is_finite())
+            })
+    };
+    if case.given.iter().all(|g| *g) && best.as_ref().map_or(true, |(r, _)| cornered(r)) {
+        let mut all_omitted = case.clone();
+        all_omitted.given = vec![false; case.fit.len()];
+        if let Some((other, iterations)) = refine_from(&problem, starts(&all_omitted, &problem.map))
+        {
+            best = Some(match best {
+                Some((mine, mine_iterations))
+                    if mine.evaluation.cost <= other.evaluation.cost =>
+                {
+                    (mine, mine_iterations + iterations)
+                }
+                Some((_, mine_iterations)) => (other, mine_iterations + iterations),
+                None => (other, iterations),
+            });
+        }
+    }
+    let (best, iterations) =
+        best.ok_or(SolveError::Accuracy("contact force at every starting point of the fit"))?;
+    answer(case, &problem, best, iterations)
+}
+
+/// Refines the cheapest of `candidates` (three of them when there are several) and keeps the
+/// best end point, with the iterations of all refinements.
+fn refine_from(problem: &Search<'_>, candidates: Vec<Values>) -> Option<(Refined, usize)> {
     let mut scored: Vec<(f64, Vec<f64>)> = candidates
         .iter()
         .filter_map(|v| {
@@ -486,11 +530,6 @@ pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
             problem.evaluate(values).map(|e| (e.cost, z))
         })
         .collect();
-    if scored.is_empty() {
-        return Err(SolveError::Accuracy(
-            "contact force at every starting point of the fit",
-        ));
-    }
     scored.sort_by(|a, b| a.0.total_cmp(&b.0));
     let count = if candidates.len() > 1 {
         REFINED_STARTS
@@ -500,7 +539,7 @@ pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
     let mut best: Option<Refined> = None;
     let mut iterations = 0;
     for (_, z) in scored.into_iter().take(count) {
-        if let Some(refined) = refine(&problem, z) {
+        if let Some(refined) = refine(problem, z) {
             iterations += refined.iterations;
             if best
                 .as_ref()
@@ -510,10 +549,19 @@ pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
             }
         }
     }
-    let best = best.ok_or(SolveError::Accuracy("contact force at the fit's start"))?;
+    best.map(|b| (b, iterations))
+}
+
+/// The answer of the best end point.
+fn answer(
+    case: &FitCase,
+    problem: &Search<'_>,
+    best: Refined,
+    iterations: usize,
+) -> Result<FitResponse, SolveError> {
     let values = best.evaluation.values;
     let fitted = fitted_answer(case, &values)?;
-    let uncertainty = uncertainty(&problem, &best.evaluation);
+    let uncertainty = uncertainty(problem, &best.evaluation);
     let n = case.time.len();
     let p = case.fit.len();
     let dof = n - p;
@@ -623,7 +671,7 @@ fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty {
             0.0
         }
     });
-    let svd = scaled.svd(false, true);
+    let svd = scaled.svd(true, true);
     let mut rank_deficient = vec![false; p];
     if let Some(vt) = &svd.v_t {
         let largest = svd.singular_values.max();
@@ -667,8 +715,10 @@ fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty {
         let u = forward(f);
         out.standard_error[i] = Some(slope(f).abs() * se_u);
         let (low, high) = (back(f, u - t * se_u), back(f, u + t * se_u));
-        out.interval[i] = Some([low.min(high), low.max(high)]);
-        out.identifiable[i] = t * se_u < std::f64::consts::LN_10;
+        if low.is_finite() && high.is_finite() {
+            out.interval[i] = Some([low.min(high), low.max(high)]);
+            out.identifiable[i] = t * se_u < std::f64::consts::LN_10;
+        }
         for j in 0..p {
             let r = c[(i, j)] / (c[(i, i)] * c[(j, j)]).sqrt();
             out.correlation[i][j] = (r.is_finite() && !rank_deficient[j]).then_some(r.clamp(-1.0, 1.0));

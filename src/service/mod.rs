@@ -10,6 +10,7 @@ pub mod impact;
 pub mod locus;
 pub mod ndjson;
 pub mod roots;
+pub mod sensitivities;
 pub mod sampling;
 pub mod severity;
 pub mod sweep;

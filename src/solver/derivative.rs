@@ -35,7 +35,7 @@
 //! field that changes the two bodies' damping rates differently when they are equal (the
 //! reduced transform of equal bodies has divided out their common factor).
 
-use super::{decay::decay, Solution, NEGLIGIBLE_DECAY};
+use super::{decay::decay, Solution, Summary, NEGLIGIBLE_DECAY};
 use crate::domain::Scenario;
 use num_complex::Complex64;
 use std::f64::consts::PI;
@@ -458,6 +458,19 @@ impl Coefficients {
     }
 }
 
+/// The derivatives of the summary figures along one parameter, per unit of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SummaryDerivatives {
+    /// d peak_force (N): dF at the time of the peak (where F' = 0).
+    pub peak_force: f64,
+    /// d time_of_peak (s): -dF' / F'' there.
+    pub time_of_peak: f64,
+    /// d contact_duration (s): -dF / F' at the end; `None` when the contact does not end.
+    pub contact_duration: Option<f64>,
+    /// d impulse (N s): the integral of dF over the contact (F vanishes at its end).
+    pub impulse: f64,
+}
+
 /// The derivatives of one pole term.
 #[derive(Debug, Clone)]
 struct PoleDerivative {
@@ -710,6 +723,113 @@ impl ForceDerivatives<'_> {
         out
     }
 
+    /// dG/dtheta, dG'/dtheta and d(int_0^tau G)/dtheta at scaled time tau > 0.
+    fn theta_jet(&self, tau: f64) -> [[f64; THETA]; 3] {
+        let mut out = [[0.0; THETA]; 3];
+        for pole in &self.poles {
+            let e = (pole.q * tau).exp() * pole.weight;
+            let (q, r) = (pole.q, pole.residue);
+            // int_0^tau e^{q s} ds = (e^{q tau} - 1) / q.
+            let grown = ((pole.q * tau).exp() - 1.0) / q * pole.weight;
+            for k in 0..THETA {
+                let (dr, dq) = (pole.dresidue[k], pole.dq[k]);
+                out[0][k] += ((dr + r * tau * dq) * e).re;
+                out[1][k] += ((dr * q + r * dq + r * q * tau * dq) * e).re;
+                out[2][k] += (dr * grown + r * (e * tau - grown) / q * dq).re;
+            }
+        }
+        let s = &self.solution.cut.s;
+        let active = s.partition_point(|&s| s * tau <= NEGLIGIBLE_DECAY);
+        for (j, (s, dc)) in s.iter().zip(&self.cut).enumerate() {
+            let e = if j < active { decay(s * tau) } else { 0.0 };
+            for k in 0..THETA {
+                out[0][k] += dc[k] * e;
+                out[1][k] -= dc[k] * s * e;
+                out[2][k] += dc[k] * (1.0 - e) / s;
+            }
+        }
+        if self.reduced {
+            for row in &mut out {
+                row[B2] = 0.0;
+            }
+        }
+        out
+    }
+
+    /// Derivatives along `parameter` at time t > 0: (dF, dF', d int_0^t F dt), in N, N/s and
+    /// N s per unit of the parameter; `None` where the force has no derivative.
+    fn at(&self, parameter: Parameter, t: f64) -> Option<[f64; 3]> {
+        let tangent = self.tangent(parameter)?;
+        let solution = self.solution;
+        let omega = solution.omega;
+        let e0 = solution.force_scale * omega;
+        let tau = t * omega;
+        let jet = solution.jet(tau);
+        let gradient = self.theta_jet(tau);
+        let inner = |row: &[f64; THETA]| -> f64 {
+            row.iter().zip(&tangent.theta).map(|(g, d)| g * d).sum()
+        };
+        let relative = tangent.e0 / e0 - tangent.omega / omega;
+        let force = solution.force_scale
+            * (relative * jet.value + inner(&gradient[0]) + jet.slope * t * tangent.omega);
+        let rate = tangent.e0 * jet.slope
+            + e0 * (inner(&gradient[1]) + jet.curvature * t * tangent.omega);
+        // int_0^t F = (E0 / Omega^2) H(Omega t).
+        let h = solution.integral_between(0.0, tau);
+        let scale = e0 / (omega * omega);
+        let integral = scale
+            * ((tangent.e0 / e0 - 2.0 * tangent.omega / omega) * h
+                + inner(&gradient[2])
+                + jet.value * t * tangent.omega);
+        Some([force, rate, integral])
+    }
+
+    /// The derivatives of the summary figures along `parameter` (see [`SummaryDerivatives`]);
+    /// `None` where the force has no derivative along it.
+    pub fn summary(&self, parameter: Parameter, summary: &Summary) -> Option<SummaryDerivatives> {
+        let solution = self.solution;
+        let omega = solution.omega;
+        let e0 = solution.force_scale * omega;
+        let peak = summary.time_of_peak;
+        let [d_peak, d_rate, _] = self.at(parameter, peak)?;
+        let curvature = e0 * omega * solution.jet(peak * omega).curvature;
+        let (contact_duration, impulse) = match summary.contact_duration {
+            Some(end) => {
+                let [d_force, _, d_integral] = self.at(parameter, end)?;
+                let slope = e0 * solution.jet(end * omega).slope;
+                (Some(-d_force / slope), d_integral)
+            }
+            None => {
+                // Over [0, horizon], horizon = 200 / Omega.
+                let horizon = summary.horizon;
+                let [_, _, d_integral] = self.at(parameter, horizon)?;
+                let d_horizon = -horizon / omega * self.tangent(parameter)?.omega;
+                (
+                    None,
+                    d_integral + solution.model_force(horizon) * d_horizon,
+                )
+            }
+        };
+        Some(SummaryDerivatives {
+            peak_force: d_peak,
+            time_of_peak: -d_rate / curvature,
+            contact_duration,
+            impulse,
+        })
+    }
+
+    /// d/dp of int_{t1}^{t2} F dt with the ends fixed (N s per unit of the parameter).
+    pub fn integral(&self, parameter: Parameter, t1: f64, t2: f64) -> Option<f64> {
+        let at = |t: f64| -> Option<f64> {
+            if t <= 0.0 {
+                Some(0.0)
+            } else {
+                Some(self.at(parameter, t)?[2])
+            }
+        };
+        Some(at(t2)? - at(t1)?)
+    }
+
     fn tangent(&self, parameter: Parameter) -> Option<Tangent> {
         let index = Parameter::ALL.iter().position(|&p| p == parameter)?;
         self.tangents[index]
@@ -788,6 +908,62 @@ mod tests {
                 );
             }
         }
+    }
+
+    fn check_summary(s: &Scenario) {
+        let solution = Solution::new(s).unwrap();
+        let summary = solution.summary().unwrap();
+        let derivatives = solution.derivatives(s);
+        for p in Parameter::ALL {
+            let Some(exact) = derivatives.summary(p, &summary) else {
+                assert!(p == Parameter::ContactGamma && s.contact().gamma() == 1.0);
+                continue;
+            };
+            let x = p.value(s);
+            let step = 1e-5 * if x == 0.0 { 1.0 } else { x.abs() };
+            let figures = |value: f64| {
+                let s = with(s, p, value);
+                let summary = Solution::new(&s).unwrap().summary().unwrap();
+                [
+                    summary.peak_force,
+                    summary.time_of_peak,
+                    summary.contact_duration.unwrap(),
+                    summary.impulse,
+                ]
+            };
+            let (up, down) = (figures(x + step), figures(x - step));
+            let central: Vec<f64> = (0..4).map(|k| (up[k] - down[k]) / (2.0 * step)).collect();
+            let exact = [
+                exact.peak_force,
+                exact.time_of_peak,
+                exact.contact_duration.unwrap(),
+                exact.impulse,
+            ];
+            let base = [
+                summary.peak_force,
+                summary.time_of_peak,
+                summary.contact_duration.unwrap(),
+                summary.impulse,
+            ];
+            for k in 0..4 {
+                // Against the figure's own scale: elasticities, d ln y / d ln x.
+                let scale = base[k] / if x == 0.0 { 1.0 } else { x.abs() };
+                assert!(
+                    (exact[k] - central[k]).abs() <= 1e-6 * scale.abs().max(central[k].abs()),
+                    "{} figure {k}: exact {}, central {} (scale {scale})",
+                    p.path(),
+                    exact[k],
+                    central[k]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn summary_figures_match_central_differences() {
+        check_summary(&scenario([0.012, 5e9, 6e9, 0.6, 1e-6], 0.08));
+        check_summary(&scenario([0.01, 1e9, 6e9, 0.35, 3e-6], 0.08));
+        check_summary(&scenario([0.012, 5e9, 6e9, 1.0, 1e-6], 0.08));
     }
 
     #[test]

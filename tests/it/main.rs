@@ -8,6 +8,7 @@
 //! - [`fuzz_fields`]: solver fuzzing below HTTP.
 //! - [`severity`]: the injury criteria below HTTP.
 //! - [`fit`]: the parameter fit below HTTP.
+//! - [`sensitivities`]: the exact derivatives of POST /impact against central differences.
 
 mod common;
 
@@ -16,5 +17,6 @@ mod fit;
 mod fuzz_fields;
 mod independent;
 mod reference;
+mod sensitivities;
 mod severity;
 mod validation;
