@@ -134,8 +134,10 @@ fn random_scenarios_agree_with_central_differences() {
                 "youngs_modulus": 10f64.powf(uniform(rng, 9.0, 10.5)),
                 "poisson_ratio": uniform(rng, 0.2, 0.35), "velocity": velocity})
         };
-        let head = shell(&mut rng, uniform(&mut rng, -1.0, 1.0));
-        let impactor = shell(&mut rng, uniform(&mut rng, 2.0, 8.0));
+        let head_velocity = uniform(&mut rng, -1.0, 1.0);
+        let head = shell(&mut rng, head_velocity);
+        let impactor_velocity = uniform(&mut rng, 2.0, 8.0);
+        let impactor = shell(&mut rng, impactor_velocity);
         let e_inf = 10f64.powf(uniform(&mut rng, 9.0, 10.0));
         let request = json!({"head": head, "impactor": impactor, "contact": {
             "radius": uniform(&mut rng, 0.005, 0.02), "e0": e_inf * uniform(&mut rng, 0.2, 0.95),
