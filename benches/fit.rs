@@ -24,7 +24,9 @@ fn body(contract: &Contract) -> Vec<u8> {
             .expect("solves"),
     )
     .expect("JSON");
-    let end = first["contact_duration"].as_f64().expect("the contact ends");
+    let end = first["contact_duration"]
+        .as_f64()
+        .expect("the contact ends");
     let peak = first["peak_force"].as_f64().expect("peak");
     let time: Vec<f64> = (0..256).map(|k| 1.2 * end * k as f64 / 255.0).collect();
     let mut request = scenario.clone();
@@ -58,7 +60,11 @@ fn body(contract: &Contract) -> Vec<u8> {
     c["e0"] = json!(get(c, "e0") / 2.0);
     c["e_inf"] = json!(get(c, "e_inf") * 2.0);
     c["tau_eps"] = json!(get(c, "tau_eps") * 2.0);
-    c["gamma"] = json!(if gamma > 0.7 { gamma - 0.2 } else { gamma + 0.2 });
+    c["gamma"] = json!(if gamma > 0.7 {
+        gamma - 0.2
+    } else {
+        gamma + 0.2
+    });
     fit["fit"] = json!(["e0", "e_inf", "gamma", "tau_eps"]);
     fit["measured"] = json!({"time": time, "force": force, "sigma": 0.01 * peak});
     serde_json::to_vec(&fit).expect("serializes")

@@ -6,7 +6,9 @@ use super::negotiate::NDJSON;
 use super::pool::panic_message;
 use super::problem::{for_status, PROBLEM_JSON};
 use super::state::{AppState, InFlight};
-use super::{batch, fit, impact, locus, openapi, operations, page, roots, severity, sweep, uncertainty};
+use super::{
+    batch, fit, impact, locus, openapi, operations, page, roots, severity, sweep, uncertainty,
+};
 use crate::contract::Problem;
 use axum::extract::{MatchedPath, Request, State};
 use axum::http::{header, HeaderName, HeaderValue, Method, StatusCode};

@@ -294,7 +294,11 @@ impl FitRequest {
             .unwrap_or_default();
         let smaller = ["head", "impactor"]
             .iter()
-            .filter_map(|b| value.pointer(&format!("/{b}/radius")).and_then(Value::as_f64))
+            .filter_map(|b| {
+                value
+                    .pointer(&format!("/{b}/radius"))
+                    .and_then(Value::as_f64)
+            })
             .fold(f64::INFINITY, f64::min);
         let mut given = Vec::new();
         for &field in &fit {
@@ -380,8 +384,7 @@ fn measured_of(
             .map(|a| a.iter().map(|v| v.as_f64().unwrap_or(f64::NAN)).collect())
     };
     let before = errors.len();
-    let (time, force, sigma, at) = if let Some(csv) = measured.get("csv").and_then(Value::as_str)
-    {
+    let (time, force, sigma, at) = if let Some(csv) = measured.get("csv").and_then(Value::as_str) {
         for other in ["time", "force", "sigma"] {
             if measured.get(other).is_some() {
                 errors.push(FieldError::new(
@@ -416,7 +419,10 @@ fn measured_of(
     if force.len() != n {
         errors.push(FieldError::new(
             at[1],
-            format!("must have as many entries as time ({n}), got {}", force.len()),
+            format!(
+                "must have as many entries as time ({n}), got {}",
+                force.len()
+            ),
         ));
     }
     if let Some(s) = &sigma {
@@ -451,7 +457,10 @@ fn measured_of(
     if let Some(k) = time.iter().position(|t| !(t.is_finite() && *t >= 0.0)) {
         errors.push(FieldError::new(
             at[0],
-            format!("entry {k} must be a finite time >= 0 (s), got {}", Num(time[k])),
+            format!(
+                "entry {k} must be a finite time >= 0 (s), got {}",
+                Num(time[k])
+            ),
         ));
     } else if let Some(k) = time.windows(2).position(|w| w[1] <= w[0]) {
         errors.push(FieldError::new(
@@ -486,7 +495,10 @@ fn parse_csv(text: &str, errors: &mut Vec<FieldError>) -> Option<Pulse> {
         .enumerate()
         .filter(|(_, l)| !l.is_empty());
     let header: Vec<String> = match lines.next() {
-        Some((_, h)) => h.split(',').map(|c| c.trim().to_ascii_lowercase()).collect(),
+        Some((_, h)) => h
+            .split(',')
+            .map(|c| c.trim().to_ascii_lowercase())
+            .collect(),
         None => {
             errors.push(FieldError::new("measured.csv", "is empty"));
             return None;
@@ -538,7 +550,10 @@ mod tests {
     fn csv_columns_are_read_and_bad_rows_named() {
         let mut errors = Vec::new();
         let (t, f, s) = parse_csv("time,force,sigma\n0,0,1\n1e-6, 5 ,2\n", &mut errors).unwrap();
-        assert_eq!((t, f, s), (vec![0.0, 1e-6], vec![0.0, 5.0], Some(vec![1.0, 2.0])));
+        assert_eq!(
+            (t, f, s),
+            (vec![0.0, 1e-6], vec![0.0, 5.0], Some(vec![1.0, 2.0]))
+        );
         assert!(parse_csv("time,force\n0,x\n", &mut errors).is_none());
         assert!(errors[0].message.contains("line 2"), "{errors:?}");
     }

@@ -33,8 +33,8 @@
 use super::impact::impact;
 use crate::contract::answer::ImpactResponse;
 use crate::contract::fit::{FitCase, FitField, FitRequest, FitResponse, FittedParameter};
-use crate::contract::{Contract, Problem};
 use crate::contract::impact::ContactParameters;
+use crate::contract::{Contract, Problem};
 use crate::domain::{Contact, ImpactCase, OutputSpec, Scenario};
 use crate::service::sampling::inverse_normal_cdf;
 use crate::solver::derivative::Parameter;
@@ -219,9 +219,10 @@ impl Search<'_> {
         let times = &self.case.time;
         let n = times.len();
         let parameters: Vec<Parameter> = self.map.fit.iter().map(|&f| parameter(f)).collect();
-        let columns = solution
-            .derivatives(&scenario)
-            .contact_force(&parameters, times, end);
+        let (force, columns) =
+            solution
+                .derivatives(&scenario)
+                .force_and_gradient(&parameters, times, end);
         let mut jacobian = DMatrix::zeros(n, parameters.len());
         for (j, column) in columns.into_iter().enumerate() {
             let column = column?;
@@ -231,11 +232,16 @@ impl Search<'_> {
         }
         let residuals = DVector::from_iterator(
             n,
-            times.iter().enumerate().map(|(i, &t)| {
-                (solution.contact_force(t, end) - self.case.force[i]) * self.weights[i]
-            }),
+            force
+                .iter()
+                .enumerate()
+                .map(|(i, f)| (f - self.case.force[i]) * self.weights[i]),
         );
-        if !residuals.iter().chain(jacobian.iter()).all(|x| x.is_finite()) {
+        if !residuals
+            .iter()
+            .chain(jacobian.iter())
+            .all(|x| x.is_finite())
+        {
             return None;
         }
         Some(Evaluation {
@@ -369,7 +375,12 @@ fn refine(problem: &Search<'_>, start: Vec<f64>) -> Option<Refined> {
 fn starts(case: &FitCase, map: &Map) -> Vec<Values> {
     let mut starts = vec![map.fixed];
     let base = case.case.scenario();
-    let omitted = |f: FitField| case.fit.iter().zip(&case.given).any(|(&g, &given)| g == f && !given);
+    let omitted = |f: FitField| {
+        case.fit
+            .iter()
+            .zip(&case.given)
+            .any(|(&g, &given)| g == f && !given)
+    };
     let expand = |starts: Vec<Values>, field: FitField, f: &dyn Fn(&Values) -> Vec<f64>| {
         starts
             .iter()
@@ -409,7 +420,9 @@ fn starts(case: &FitCase, map: &Map) -> Vec<Values> {
         });
     }
     if omitted(FitField::E0) {
-        starts = expand(starts, FitField::E0, &|v| vec![0.3 * v.e_inf, 0.8 * v.e_inf]);
+        starts = expand(starts, FitField::E0, &|v| {
+            vec![0.3 * v.e_inf, 0.8 * v.e_inf]
+        });
     }
     if omitted(FitField::Gamma) {
         starts = expand(starts, FitField::Gamma, &|_| vec![0.3, 0.6, 0.9]);
@@ -494,8 +507,10 @@ pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
         let z = problem.map.coordinates(&r.evaluation.values);
         !r.converged
             || problem.map.fit.iter().zip(&z).any(|(f, z)| {
-                matches!(f, FitField::E0 | FitField::EInf | FitField::Gamma | FitField::Radius)
-                    && (z.abs() > SATURATED || !z.is_finite())
+                matches!(
+                    f,
+                    FitField::E0 | FitField::EInf | FitField::Gamma | FitField::Radius
+                ) && (z.abs() > SATURATED || !z.is_finite())
             })
     };
     if case.given.iter().all(|g| *g) && best.as_ref().map_or(true, |(r, _)| cornered(r)) {
@@ -504,9 +519,7 @@ pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
         if let Some((other, iterations)) = refine_from(&problem, starts(&all_omitted, &problem.map))
         {
             best = Some(match best {
-                Some((mine, mine_iterations))
-                    if mine.evaluation.cost <= other.evaluation.cost =>
-                {
+                Some((mine, mine_iterations)) if mine.evaluation.cost <= other.evaluation.cost => {
                     (mine, mine_iterations + iterations)
                 }
                 Some((_, mine_iterations)) => (other, mine_iterations + iterations),
@@ -514,8 +527,9 @@ pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
             });
         }
     }
-    let (best, iterations) =
-        best.ok_or(SolveError::Accuracy("contact force at every starting point of the fit"))?;
+    let (best, iterations) = best.ok_or(SolveError::Accuracy(
+        "contact force at every starting point of the fit",
+    ))?;
     answer(case, &problem, best, iterations)
 }
 
@@ -619,6 +633,56 @@ fn fitted_answer(case: &FitCase, v: &Values) -> Result<ImpactResponse, SolveErro
     impact(&request)
 }
 
+/// The per-field scale u of the uncertainty: ln of e0, e_inf, tau_eps; logit of gamma and of
+/// radius / R_min.
+fn to_u(f: FitField, v: f64, r_max: f64) -> f64 {
+    match f {
+        FitField::Gamma => logit(v),
+        FitField::Radius => logit(v / r_max),
+        _ => v.ln(),
+    }
+}
+
+fn from_u(f: FitField, u: f64, r_max: f64) -> f64 {
+    match f {
+        FitField::Gamma => logistic(u),
+        FitField::Radius => r_max * logistic(u),
+        _ => u.exp(),
+    }
+}
+
+/// Whether the quadratic model of the cost holds over the interval of field `i`: at both ends
+/// of it along C's column i (the linearized profile path, offset `reach` in u_i), the model
+/// predicts a rise of `rise`; the solver's cost must rise by half to twice that. Where the
+/// valley of the cost is curved on the interval's scale (strongly correlated parameters under
+/// noise), the linearized interval is not to be trusted and the field is not identifiable.
+fn linear_enough(
+    problem: &Search<'_>,
+    at: &Evaluation,
+    i: usize,
+    reach: f64,
+    c: &DMatrix<f64>,
+    rise: f64,
+) -> bool {
+    let fit = &problem.map.fit;
+    let r_max = problem.map.r_max;
+    [-1.0, 1.0].iter().all(|sign| {
+        let mut values = at.values;
+        for (j, &g) in fit.iter().enumerate() {
+            let shift = sign * reach * c[(j, i)] / c[(i, i)];
+            values.set(
+                g,
+                from_u(g, to_u(g, at.values.get(g), r_max) + shift, r_max),
+            );
+        }
+        match problem.evaluate(values) {
+            Some(e) => (0.5..=2.0).contains(&((e.cost - at.cost) / rise)),
+            // Beyond a bound of the contract (e0 > e_inf): not judged here.
+            None => true,
+        }
+    })
+}
+
 struct Uncertainty {
     standard_error: Vec<Option<f64>>,
     interval: Vec<Option<[f64; 2]>>,
@@ -717,11 +781,13 @@ fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty {
         let (low, high) = (back(f, u - t * se_u), back(f, u + t * se_u));
         if low.is_finite() && high.is_finite() {
             out.interval[i] = Some([low.min(high), low.max(high)]);
-            out.identifiable[i] = t * se_u < std::f64::consts::LN_10;
+            out.identifiable[i] = t * se_u < std::f64::consts::LN_10
+                && linear_enough(problem, at, i, t * se_u, &c, 0.5 * t * t * s2);
         }
         for j in 0..p {
             let r = c[(i, j)] / (c[(i, i)] * c[(j, j)]).sqrt();
-            out.correlation[i][j] = (r.is_finite() && !rank_deficient[j]).then_some(r.clamp(-1.0, 1.0));
+            out.correlation[i][j] =
+                (r.is_finite() && !rank_deficient[j]).then_some(r.clamp(-1.0, 1.0));
         }
     }
     out
@@ -735,14 +801,23 @@ mod tests {
     fn the_t_quantile_matches_tables() {
         // Student's t, 0.975: 10 -> 2.228139, 30 -> 2.042272, 200 -> 1.971896.
         for (dof, expected) in [(10, 2.228139), (30, 2.042272), (200, 1.971896)] {
-            assert!((t_975(dof) - expected).abs() < 2e-3, "{dof}: {}", t_975(dof));
+            assert!(
+                (t_975(dof) - expected).abs() < 2e-3,
+                "{dof}: {}",
+                t_975(dof)
+            );
         }
     }
 
     #[test]
     fn the_map_inverts_and_keeps_bounds() {
         let map = Map {
-            fit: vec![FitField::E0, FitField::EInf, FitField::Gamma, FitField::TauEps],
+            fit: vec![
+                FitField::E0,
+                FitField::EInf,
+                FitField::Gamma,
+                FitField::TauEps,
+            ],
             fixed: Values {
                 radius: 0.01,
                 e0: 5e9,

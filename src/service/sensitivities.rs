@@ -59,8 +59,10 @@ pub fn sensitivities(
                 .contact_duration
                 .and_then(|y| entry(d.and_then(|d| d.contact_duration), x, y)),
         );
-        out.impulse
-            .insert(path.clone(), entry(d.map(|d| d.impulse), x, summary.impulse));
+        out.impulse.insert(
+            path.clone(),
+            entry(d.map(|d| d.impulse), x, summary.impulse),
+        );
         let hic = (hic15.value > 0.0 && window > 0.0)
             .then(|| derivatives.integral(parameter, hic15.t1, hic15.t2))
             .flatten()
@@ -75,10 +77,8 @@ pub fn sensitivities(
     for figure in [&mut out.peak_force, &mut out.time_of_peak, &mut out.impulse] {
         figure.insert(HEAD_MASS.to_owned(), unmoved);
     }
-    out.contact_duration.insert(
-        HEAD_MASS.to_owned(),
-        summary.contact_duration.and(unmoved),
-    );
+    out.contact_duration
+        .insert(HEAD_MASS.to_owned(), summary.contact_duration.and(unmoved));
     out.hic15.insert(
         HEAD_MASS.to_owned(),
         entry(

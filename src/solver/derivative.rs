@@ -229,7 +229,10 @@ const ZERO: Complex64 = Complex64::new(0.0, 0.0);
 
 impl Dual {
     fn constant(v: Complex64) -> Self {
-        Self { v, d: [ZERO; THETA] }
+        Self {
+            v,
+            d: [ZERO; THETA],
+        }
     }
     fn real(v: f64) -> Self {
         Self::constant(Complex64::new(v, 0.0))
@@ -621,8 +624,7 @@ impl Solution {
                 let bound = (tangent.theta[GAMMA] != 0.0 && theta[GAMMA].v == 1.0)
                     || (tangent.theta[XI] != 0.0 && spring);
                 let split = reduced && tangent.theta[B1] != tangent.theta[B2];
-                (!bound && !split && tangent.theta.iter().all(|v| v.is_finite()))
-                    .then_some(tangent)
+                (!bound && !split && tangent.theta.iter().all(|v| v.is_finite())).then_some(tangent)
             })
             .collect();
         ForceDerivatives {
@@ -723,6 +725,101 @@ impl ForceDerivatives<'_> {
         out
     }
 
+    /// The contact force (N, zero at t <= 0 and from `contact_end` on) at each time, and its
+    /// derivative along each parameter (as [`Self::contact_force`]), in one pass over the
+    /// terms per time: what a fit's residuals and Jacobian need.
+    pub fn force_and_gradient(
+        &self,
+        parameters: &[Parameter],
+        times: &[f64],
+        contact_end: Option<f64>,
+    ) -> (Vec<f64>, Vec<Option<Vec<f64>>>) {
+        let solution = self.solution;
+        let omega = solution.omega;
+        let e0 = solution.force_scale * omega;
+        let tangents: Vec<Option<Tangent>> = parameters.iter().map(|&p| self.tangent(p)).collect();
+        let live: Vec<Tangent> = tangents.iter().flatten().copied().collect();
+        let p = live.len();
+        let project = |d: &[f64; THETA], t: &Tangent| -> f64 {
+            (0..THETA)
+                .filter(|&k| !(self.reduced && k == B2))
+                .map(|k| d[k] * t.theta[k])
+                .sum()
+        };
+        let cut: Vec<f64> = self
+            .cut
+            .iter()
+            .flat_map(|dc| live.iter().map(move |t| project(dc, t)))
+            .collect();
+        let poles: Vec<(Vec<Complex64>, Vec<Complex64>)> = self
+            .poles
+            .iter()
+            .map(|pole| {
+                let along = |d: &[Complex64; THETA]| -> Vec<Complex64> {
+                    live.iter()
+                        .map(|t| {
+                            (0..THETA)
+                                .filter(|&k| !(self.reduced && k == B2))
+                                .map(|k| d[k] * t.theta[k])
+                                .sum()
+                        })
+                        .collect()
+                };
+                (along(&pole.dresidue), along(&pole.dq))
+            })
+            .collect();
+        let s = &solution.cut.s;
+        let c = &solution.cut.c;
+        let mut force = Vec::with_capacity(times.len());
+        let mut columns: Vec<Vec<f64>> = vec![Vec::with_capacity(times.len()); p];
+        let mut gradient = vec![0.0; p];
+        for &t in times {
+            if t <= 0.0 || contact_end.is_some_and(|end| t >= end) {
+                force.push(0.0);
+                for column in &mut columns {
+                    column.push(0.0);
+                }
+                continue;
+            }
+            let tau = t * omega;
+            let (mut value, mut slope) = (0.0, 0.0);
+            gradient.iter_mut().for_each(|g| *g = 0.0);
+            for (pole, (dr, dq)) in self.poles.iter().zip(&poles) {
+                let e = (pole.q * tau).exp() * pole.weight;
+                let re = pole.residue * e;
+                value += re.re;
+                slope += (re * pole.q).re;
+                for i in 0..p {
+                    gradient[i] += ((dr[i] + pole.residue * tau * dq[i]) * e).re;
+                }
+            }
+            let active = s.partition_point(|&s| s * tau <= NEGLIGIBLE_DECAY);
+            for j in 0..active {
+                let e = decay(s[j] * tau);
+                let ce = c[j] * e;
+                value += ce;
+                slope -= ce * s[j];
+                let row = &cut[j * p..(j + 1) * p];
+                for i in 0..p {
+                    gradient[i] += row[i] * e;
+                }
+            }
+            force.push(value * solution.force_scale);
+            for (i, (t_i, column)) in live.iter().zip(&mut columns).enumerate() {
+                let relative = t_i.e0 / e0 - t_i.omega / omega;
+                column.push(
+                    solution.force_scale * (relative * value + gradient[i] + slope * t * t_i.omega),
+                );
+            }
+        }
+        let mut columns = columns.into_iter();
+        let out = tangents
+            .iter()
+            .map(|t| t.and_then(|_| columns.next()))
+            .collect();
+        (force, out)
+    }
+
     /// dG/dtheta, dG'/dtheta and d(int_0^tau G)/dtheta at scaled time tau > 0.
     fn theta_jet(&self, tau: f64) -> [[f64; THETA]; 3] {
         let mut out = [[0.0; THETA]; 3];
@@ -772,8 +869,8 @@ impl ForceDerivatives<'_> {
         let relative = tangent.e0 / e0 - tangent.omega / omega;
         let force = solution.force_scale
             * (relative * jet.value + inner(&gradient[0]) + jet.slope * t * tangent.omega);
-        let rate = tangent.e0 * jet.slope
-            + e0 * (inner(&gradient[1]) + jet.curvature * t * tangent.omega);
+        let rate =
+            tangent.e0 * jet.slope + e0 * (inner(&gradient[1]) + jet.curvature * t * tangent.omega);
         // int_0^t F = (E0 / Omega^2) H(Omega t).
         let h = solution.integral_between(0.0, tau);
         let scale = e0 / (omega * omega);
@@ -804,10 +901,7 @@ impl ForceDerivatives<'_> {
                 let horizon = summary.horizon;
                 let [_, _, d_integral] = self.at(parameter, horizon)?;
                 let d_horizon = -horizon / omega * self.tangent(parameter)?.omega;
-                (
-                    None,
-                    d_integral + solution.model_force(horizon) * d_horizon,
-                )
+                (None, d_integral + solution.model_force(horizon) * d_horizon)
             }
         };
         Some(SummaryDerivatives {
@@ -960,6 +1054,32 @@ mod tests {
     }
 
     #[test]
+    fn the_one_pass_form_agrees_with_the_separate_ones() {
+        let s = scenario([0.012, 5e9, 6e9, 0.6, 1e-6], 0.08);
+        let solution = Solution::new(&s).unwrap();
+        let end = solution.summary().unwrap().contact_duration;
+        let times: Vec<f64> = (0..50).map(|k| k as f64 * 6e-8).collect();
+        let derivatives = solution.derivatives(&s);
+        let (force, gradient) = derivatives.force_and_gradient(&Parameter::ALL, &times, end);
+        let separate = derivatives.contact_force(&Parameter::ALL, &times, end);
+        for (k, &t) in times.iter().enumerate() {
+            let f = solution.contact_force(t, end);
+            assert!(
+                (force[k] - f).abs() <= 1e-12 * f.abs().max(1.0),
+                "{t}: {} vs {f}",
+                force[k]
+            );
+        }
+        for (one, other) in gradient.iter().zip(&separate) {
+            let (one, other) = (one.as_ref().unwrap(), other.as_ref().unwrap());
+            let size = other.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (a, b) in one.iter().zip(other) {
+                assert!((a - b).abs() <= 1e-12 * size, "{a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
     fn summary_figures_match_central_differences() {
         check_summary(&scenario([0.012, 5e9, 6e9, 0.6, 1e-6], 0.08));
         check_summary(&scenario([0.01, 1e9, 6e9, 0.35, 3e-6], 0.08));
@@ -982,7 +1102,9 @@ mod tests {
     fn gamma_one_matches_central_differences_except_gamma() {
         let s = scenario([0.012, 5e9, 6e9, 1.0, 1e-6], 0.08);
         let solution = Solution::new(&s).unwrap();
-        let all = solution.derivatives(&s).model_force(&Parameter::ALL, &[1e-5]);
+        let all = solution
+            .derivatives(&s)
+            .model_force(&Parameter::ALL, &[1e-5]);
         let gamma = Parameter::ALL
             .iter()
             .position(|&p| p == Parameter::ContactGamma)

@@ -10,12 +10,22 @@ async fn measured(app: &TestApp) -> (Value, Vec<f64>, Vec<f64>) {
     let object = scenario.as_object_mut().unwrap();
     object.remove("output");
     object.remove("head_mass");
-    let first: Value = app.post_impact(scenario.to_string()).await.json().await.unwrap();
+    let first: Value = app
+        .post_impact(scenario.to_string())
+        .await
+        .json()
+        .await
+        .unwrap();
     let end = first["contact_duration"].as_f64().unwrap();
     let time: Vec<f64> = (0..60).map(|k| 1.1 * end * k as f64 / 59.0).collect();
     let mut request = scenario.clone();
     request["output"] = json!({ "times": time });
-    let answer: Value = app.post_impact(request.to_string()).await.json().await.unwrap();
+    let answer: Value = app
+        .post_impact(request.to_string())
+        .await
+        .json()
+        .await
+        .unwrap();
     let force = answer["history"]["force"]
         .as_array()
         .unwrap()
@@ -81,16 +91,78 @@ async fn each_bad_input_is_a_422_naming_its_field() {
     let zeros = vec![0.0; time.len()];
     let fit = json!(["e0", "gamma"]);
     let bad: Vec<(Value, &str)> = vec![
-        (request(&scenario, fit.clone(), json!({"time": time, "force": short})), "measured.force"),
-        (request(&scenario, fit.clone(), json!({"time": &time[..2], "force": &force[..2]})), "measured.time"),
-        (request(&scenario, fit.clone(), json!({"time": backwards, "force": force})), "measured.time"),
-        (request(&scenario, fit.clone(), json!({"time": negative, "force": force})), "measured.time"),
-        (request(&scenario, fit.clone(), json!({"time": time, "force": zeros})), "measured.force"),
-        (request(&scenario, json!(["e0", "e0"]), json!({"time": time, "force": force})), "fit[1]"),
-        (request(&scenario, json!(["stiffness"]), json!({"time": time, "force": force})), "fit[0]"),
-        (request(&scenario, json!([]), json!({"time": time, "force": force})), "fit"),
-        (request(&scenario, fit.clone(), json!({"csv": "t,f\n0,0\n"})), "measured.csv"),
-        (request(&scenario, fit.clone(), json!({"time": time, "force": force, "sigma": -1.0})), "measured.sigma"),
+        (
+            request(
+                &scenario,
+                fit.clone(),
+                json!({"time": time, "force": short}),
+            ),
+            "measured.force",
+        ),
+        (
+            request(
+                &scenario,
+                fit.clone(),
+                json!({"time": &time[..2], "force": &force[..2]}),
+            ),
+            "measured.time",
+        ),
+        (
+            request(
+                &scenario,
+                fit.clone(),
+                json!({"time": backwards, "force": force}),
+            ),
+            "measured.time",
+        ),
+        (
+            request(
+                &scenario,
+                fit.clone(),
+                json!({"time": negative, "force": force}),
+            ),
+            "measured.time",
+        ),
+        (
+            request(
+                &scenario,
+                fit.clone(),
+                json!({"time": time, "force": zeros}),
+            ),
+            "measured.force",
+        ),
+        (
+            request(
+                &scenario,
+                json!(["e0", "e0"]),
+                json!({"time": time, "force": force}),
+            ),
+            "fit[1]",
+        ),
+        (
+            request(
+                &scenario,
+                json!(["stiffness"]),
+                json!({"time": time, "force": force}),
+            ),
+            "fit[0]",
+        ),
+        (
+            request(&scenario, json!([]), json!({"time": time, "force": force})),
+            "fit",
+        ),
+        (
+            request(&scenario, fit.clone(), json!({"csv": "t,f\n0,0\n"})),
+            "measured.csv",
+        ),
+        (
+            request(
+                &scenario,
+                fit.clone(),
+                json!({"time": time, "force": force, "sigma": -1.0}),
+            ),
+            "measured.sigma",
+        ),
     ];
     for (body, field) in bad {
         let response = app.post_json("/fit", body.to_string()).await;
@@ -103,7 +175,13 @@ async fn each_bad_input_is_a_422_naming_its_field() {
     }
     // A non-fitted contact field may not be omitted.
     let mut missing = request(&scenario, fit, json!({"time": time, "force": force}));
-    missing["contact"].as_object_mut().unwrap().remove("tau_eps");
+    missing["contact"]
+        .as_object_mut()
+        .unwrap()
+        .remove("tau_eps");
     let problem = assert_problem(app.post_json("/fit", missing.to_string()).await, 422).await;
-    assert!(error_fields(&problem).contains(&"contact.tau_eps"), "{problem}");
+    assert!(
+        error_fields(&problem).contains(&"contact.tau_eps"),
+        "{problem}"
+    );
 }
