@@ -722,12 +722,7 @@ fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty {
     };
     // Column scaling for the rank test.
     let norms: Vec<f64> = (0..p).map(|j| ju.column(j).norm()).collect();
-    let mut singular_of = vec![norms.iter().any(|v| !(*v > 0.0)); p];
-    for (j, v) in norms.iter().enumerate() {
-        if !(*v > 0.0) {
-            singular_of[j] = true;
-        }
-    }
+    let singular_of: Vec<bool> = norms.iter().map(|v| v.is_nan() || *v <= 0.0).collect();
     let scaled = DMatrix::from_fn(n, p, |i, j| {
         if norms[j] > 0.0 {
             ju[(i, j)] / norms[j]
@@ -740,7 +735,7 @@ fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty {
     if let Some(vt) = &svd.v_t {
         let largest = svd.singular_values.max();
         for (k, &sigma) in svd.singular_values.iter().enumerate() {
-            if !(sigma > 1e-9 * largest) {
+            if sigma.is_nan() || sigma <= 1e-9 * largest {
                 for (j, flag) in rank_deficient.iter_mut().enumerate() {
                     if vt[(k, j)].abs() > 0.1 {
                         *flag = true;

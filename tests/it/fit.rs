@@ -108,7 +108,7 @@ fn scenarios(count: usize, seed: u64) -> Vec<(Value, Vec<f64>, Vec<f64>, f64)> {
 #[test]
 fn noise_free_pulses_are_reproduced_and_identifiable_parameters_recovered() {
     let mut identified = 0;
-    for (k, (scenario, time, force, peak)) in scenarios(20, 0x5eed_f17).into_iter().enumerate() {
+    for (k, (scenario, time, force, peak)) in scenarios(20, 0x05ee_df17).into_iter().enumerate() {
         // A precise measurement (sigma 1e-4 of the peak) for the identifiability verdicts.
         let answer = fit(&fit_request(&scenario, &time, &force, 1e-4 * peak));
         assert_eq!(answer["converged"], true, "scenario {k}: {answer:#}");
@@ -150,7 +150,7 @@ fn normal(rng: &mut Rng) -> f64 {
 
 #[test]
 fn the_95_percent_intervals_cover_the_truth_under_one_percent_noise() {
-    let mut rng = Rng::new(0x0dd_ba11);
+    let mut rng = Rng::new(0x00dd_ba11);
     let (mut pairs, mut covered) = (0, 0);
     for (k, (scenario, time, force, peak)) in scenarios(20, 0xc0ffee).into_iter().enumerate() {
         let sigma = 0.01 * peak;
