@@ -9,7 +9,6 @@
 pub mod answer;
 pub mod check;
 pub mod fields;
-pub mod fit;
 pub mod impact;
 mod json;
 pub mod limits;

@@ -6,7 +6,6 @@ mod batch_cli;
 mod cache;
 mod cli;
 mod errors;
-mod fit;
 mod hostile;
 mod impact;
 mod locus;
