@@ -10,14 +10,16 @@
 # on every operation of the document with 300 generated examples per operation, in both
 # positive and negative mode, with a fixed seed. Per-operation exceptions (each with its
 # reason) are in scripts/schemathesis.toml. Stops the server and exits non-zero on any failure.
-# Bounded in time: the schemathesis run is killed after FUZZ_TIMEOUT seconds (default 240).
+# Bounded in time: the schemathesis run is killed after FUZZ_TIMEOUT seconds (default 900). The
+# bound guards against a hang, not against a slow machine: the run takes about 4 min on a quiet
+# machine of this kind and has reached 240 s on a loaded one without any failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 version=4.32.5
 seed=${FUZZ_SEED:-20261213}
 examples=${FUZZ_EXAMPLES:-300}
-limit=${FUZZ_TIMEOUT:-240}
+limit=${FUZZ_TIMEOUT:-900}
 target=${CARGO_TARGET_DIR:-target}
 
 venv="${TMPDIR:-/tmp}/head-impact-schemathesis-venv"
