@@ -43,6 +43,16 @@ enum Command {
         #[arg(default_value = "-")]
         file: PathBuf,
     },
+    /// Fit contact fields to a measured pulse (a POST /fit body from FILE, or - for stdin);
+    /// print the exact body POST /fit answers. Invalid input or a solver refusal: the problem
+    /// JSON on stderr, exit status 2.
+    Fit {
+        /// Request JSON file, or - for standard input.
+        file: PathBuf,
+        /// CSV file (`time,force[,sigma]`) that replaces the request's `measured`.
+        #[arg(long, value_name = "FILE")]
+        csv: Option<PathBuf>,
+    },
     /// Print the OpenAPI 3.1 document (the content of openapi/openapi.json).
     Openapi,
     /// Exit 0 if GET /health on the configured (or given) address answers 200, else 1.
@@ -73,6 +83,10 @@ fn main() -> ExitCode {
         },
         Command::Batch { file } => match settings(cli.config.as_deref()) {
             Ok(s) => cli::batch::run(&s, &file),
+            Err(code) => code,
+        },
+        Command::Fit { file, csv } => match settings(cli.config.as_deref()) {
+            Ok(s) => cli::fit::run(&s, &file, csv.as_deref()),
             Err(code) => code,
         },
         Command::HealthCheck { addr } => match settings(cli.config.as_deref()) {

@@ -8,6 +8,7 @@
 //! | `POST /impact/uncertainty`, `/impact/uncertainty/svg` | [`uncertainty`] |
 //! | `POST /severity` | [`severity`] |
 //! | `POST /roots` | [`roots`] |
+//! | `POST /fit` | [`fit`] |
 //! | `POST /root-locus`, `/root-locus/svg` | [`locus`] |
 //! | `GET /`, `/health`, `/metrics`, `/openapi.json`, `/docs` | [`page`], [`operations`] |
 //!
@@ -21,6 +22,7 @@ pub mod cache;
 mod connection;
 mod documented;
 pub mod extract;
+pub mod fit;
 pub mod impact;
 pub mod jobs;
 pub mod locus;

@@ -32,7 +32,8 @@ summary figures. All share the response cache of \
 of any acceleration pulse; `POST /impact` adds them for the model's own contact pulse. \
 `POST /roots` lists the zeros of the characteristic function f_hat (the poles of the \
 transformed force, with residues), how they were counted, and their limits for tau_eps -> 0 \
-and infinity. `POST /root-locus` follows the poles as tau_eps (or the \
+and infinity. `POST /fit` identifies contact fields from a measured force pulse \
+(Levenberg-Marquardt, exact Jacobian) with standard errors and 95 % intervals. `POST /root-locus` follows the poles as tau_eps (or the \
 dimensionless zeta) varies.\n\n\
 The \
 model covers the shock-interaction stage only (microseconds for skull-like stiffnesses), so \
@@ -60,6 +61,7 @@ listed here answers 404 with a `not-found` problem.",
         super::uncertainty::uncertainty,
         super::uncertainty::uncertainty_svg,
         super::roots::roots,
+        super::fit::fit,
         super::locus::root_locus,
         super::locus::root_locus_svg,
         super::severity::severity,

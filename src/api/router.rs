@@ -6,7 +6,9 @@ use super::negotiate::NDJSON;
 use super::pool::panic_message;
 use super::problem::{for_status, PROBLEM_JSON};
 use super::state::{AppState, InFlight};
-use super::{batch, impact, locus, openapi, operations, page, roots, severity, sweep, uncertainty};
+use super::{
+    batch, fit, impact, locus, openapi, operations, page, roots, severity, sweep, uncertainty,
+};
 use crate::contract::Problem;
 use axum::extract::{MatchedPath, Request, State};
 use axum::http::{header, HeaderName, HeaderValue, Method, StatusCode};
@@ -79,6 +81,7 @@ pub fn app(state: AppState) -> Router {
             "/root-locus/svg",
             post(locus::root_locus_svg).route_layer(guarded.clone()),
         )
+        .route("/fit", post(fit::fit).route_layer(guarded.clone()))
         .route("/roots", post(roots::roots).route_layer(guarded))
         .route("/", get(page::page))
         .route("/health", get(operations::health))

@@ -2,6 +2,7 @@
 //! only: the library knows nothing of them).
 
 pub mod batch;
+pub mod fit;
 
 /// The multi-threaded runtime of `serve` and `batch`; if it cannot start, the reason is on
 /// stderr and the exit status is 1.

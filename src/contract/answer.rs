@@ -34,6 +34,44 @@ pub struct ImpactResponse {
     pub poles: Vec<ComplexNumber>,
     /// Injury-relevant figures of this contact pulse (shock-interaction stage only).
     pub severity: ImpactSeverity,
+    /// Present when the request says `"sensitivities": true`: how each figure moves with
+    /// each numeric request field.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensitivities: Option<Sensitivities>,
+}
+
+/// The derivative of one figure y with respect to one request field x, and its elasticity.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Sensitivity {
+    /// dy/dx, exact (forward-mode differentiation of the residues and the cut integral; the
+    /// figure's SI unit per the field's SI unit).
+    #[schema(example = 1.2e-6)]
+    pub derivative: f64,
+    /// d ln y / d ln x = (dy/dx) x / y (1); null where x or y is 0.
+    #[schema(example = 0.42)]
+    pub elasticity: Option<f64>,
+}
+
+/// One figure's sensitivities, keyed by the field's path (`head.radius` ... `contact.tau_eps`,
+/// `head_mass`; no unit of its own); null where the figure has no derivative along the field
+/// (gamma at 1, e0 and e_inf at the spring e0 = e_inf, a contact that does not end).
+pub type FigureSensitivities = std::collections::BTreeMap<String, Option<Sensitivity>>;
+
+/// For each figure, its derivative and elasticity with respect to every numeric field.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Sensitivities {
+    /// Of peak_force (N per the field's unit).
+    pub peak_force: FigureSensitivities,
+    /// Of time_of_peak (s per the field's unit).
+    pub time_of_peak: FigureSensitivities,
+    /// Of contact_duration (s per the field's unit); null entries when the contact does not
+    /// end.
+    pub contact_duration: FigureSensitivities,
+    /// Of impulse (N s per the field's unit).
+    pub impulse: FigureSensitivities,
+    /// Of severity.rigid_head_acceleration.hic15.value (1 per the field's unit), its best
+    /// window held fixed.
+    pub hic15: FigureSensitivities,
 }
 
 /// Columnar force history.

@@ -90,6 +90,12 @@ pub struct ImpactRequest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(exclusive_minimum = 0.0, example = 4.5)]
     pub head_mass: Option<f64>,
+    /// Whether the answer carries `sensitivities` (no unit): the exact derivative and the
+    /// elasticity of each summary figure and of HIC15 with respect to every numeric field.
+    /// Default false. Part of the cache key.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(example = false)]
+    pub sensitivities: Option<bool>,
 }
 
 /// A POST /roots request, and the scenario of POST /root-locus: head, impactor and contact,
@@ -469,7 +475,9 @@ impl ImpactRequest {
             None => HeadMass::DEFAULT,
             Some(kilograms) => HeadMass::new(kilograms)?,
         };
-        Ok(ImpactCase::new(scenario, output).with_head_mass(head_mass))
+        Ok(ImpactCase::new(scenario, output)
+            .with_head_mass(head_mass)
+            .with_sensitivities(self.sensitivities == Some(true)))
     }
 
     /// The request of a domain computation (the inverse of validation).
@@ -490,6 +498,7 @@ impl ImpactRequest {
             contact: ContactParameters::of(scenario.contact()),
             output: Some(output),
             head_mass: Some(case.head_mass().kilograms()),
+            sensitivities: case.sensitivities().then_some(true),
         }
     }
 }

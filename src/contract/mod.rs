@@ -9,6 +9,7 @@
 pub mod answer;
 pub mod check;
 pub mod fields;
+pub mod fit;
 pub mod impact;
 mod json;
 pub mod limits;

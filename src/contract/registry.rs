@@ -3,6 +3,7 @@
 
 use super::check::Validator;
 use super::fields::numeric_fields;
+use super::fit::FitRequest;
 use super::impact::{ImpactRequest, ScenarioRequest};
 use super::limits::Limits;
 use super::locus::LocusRequest;
@@ -57,6 +58,7 @@ pub fn request_schemas() -> Map<String, Value> {
     add::<LocusRequest>(&mut collected);
     add::<UncertaintyRequest>(&mut collected);
     add::<Distribution>(&mut collected);
+    add::<FitRequest>(&mut collected);
     let mut schemas = Map::new();
     for (name, schema) in collected {
         let value = serde_json::to_value(schema).expect("a schema serializes");

@@ -30,6 +30,9 @@ impl OutputSpec {
     pub const DEFAULT_SAMPLES: usize = 256;
 }
 
+/// The key word of a request that asks for the sensitivities block.
+const SENSITIVITIES_TAG: u64 = 0x5e45_1717_0000_0001;
+
 /// A validated `POST /impact` computation: the scenario, the output options and the head mass.
 ///
 /// Equality and hashing compare floats by value (`1`, `1.0` and `1e0` are equal, and so are
@@ -39,6 +42,8 @@ pub struct ImpactCase {
     pub(crate) scenario: Scenario,
     pub(crate) output: OutputSpec,
     pub(crate) head_mass: HeadMass,
+    /// Whether the answer carries the sensitivities block.
+    pub(crate) sensitivities: bool,
 }
 
 /// The mass of the head as a rigid body (kg), for the severity figures of `POST /impact`.
@@ -86,7 +91,19 @@ impl ImpactCase {
             scenario,
             output,
             head_mass: HeadMass::DEFAULT,
+            sensitivities: false,
         }
+    }
+    /// The same request with the sensitivities block asked for (or not).
+    pub fn with_sensitivities(self, sensitivities: bool) -> Self {
+        Self {
+            sensitivities,
+            ..self
+        }
+    }
+    /// Whether the answer carries the sensitivities block.
+    pub fn sensitivities(&self) -> bool {
+        self.sensitivities
     }
     /// The same request with another head mass.
     pub fn with_head_mass(self, head_mass: HeadMass) -> Self {
@@ -122,6 +139,8 @@ impl ImpactCase {
             .chain([canonical_bits(self.head_mass.0), tag])
             .chain(grid)
             .chain(times.iter().map(|&t| canonical_bits(t)))
+            // Only when asked for, so that every other key is as before.
+            .chain(self.sensitivities.then_some(SENSITIVITIES_TAG))
     }
 }
 

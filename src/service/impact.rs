@@ -84,6 +84,15 @@ pub fn impact(request: &ImpactCase) -> Result<ImpactResponse, SolveError> {
         history: History { time, force },
         derived: scenario.derived().into(),
         poles,
+        sensitivities: request.sensitivities().then(|| {
+            super::sensitivities::sensitivities(
+                scenario,
+                &solution,
+                &summary,
+                &severity.rigid_head_acceleration.hic15,
+                request.head_mass().kilograms(),
+            )
+        }),
         severity,
     })
 }

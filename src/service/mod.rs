@@ -5,11 +5,13 @@
 
 pub mod batch;
 pub mod contact_pulse;
+pub mod fit;
 pub mod impact;
 pub mod locus;
 pub mod ndjson;
 pub mod roots;
 pub mod sampling;
+pub mod sensitivities;
 pub mod severity;
 pub mod sweep;
 pub mod uncertainty;

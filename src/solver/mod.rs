@@ -38,6 +38,7 @@
 //! are refined by safeguarded Newton iterations on F' and F to full precision.
 
 pub(crate) mod decay;
+pub mod derivative;
 pub mod locus;
 pub(crate) mod quadrature;
 pub(crate) mod roots;

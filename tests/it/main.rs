@@ -7,12 +7,16 @@
 //! - [`validation`]: request validation below HTTP.
 //! - [`fuzz_fields`]: solver fuzzing below HTTP.
 //! - [`severity`]: the injury criteria below HTTP.
+//! - [`fit`]: the parameter fit below HTTP.
+//! - [`sensitivities`]: the exact derivatives of POST /impact against central differences.
 
 mod common;
 
 mod api;
+mod fit;
 mod fuzz_fields;
 mod independent;
 mod reference;
+mod sensitivities;
 mod severity;
 mod validation;

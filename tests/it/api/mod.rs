@@ -6,6 +6,7 @@ mod batch_cli;
 mod cache;
 mod cli;
 mod errors;
+mod fit;
 mod hostile;
 mod impact;
 mod locus;

@@ -1,0 +1,47 @@
+//! `POST /fit`: the contact law identified from a measured force pulse (see
+//! [`crate::service::fit`]).
+
+use super::documented::PostErrors;
+use super::extract::JsonBody;
+use super::negotiate::JSON;
+use super::pool::on_solver_pool;
+use super::represent::answer_or_problem;
+use super::state::AppState;
+use crate::contract::fit::{FitRequest, FitResponse};
+use crate::contract::Problem;
+use axum::extract::State;
+use axum::response::Response;
+
+/// Fits contact fields of a scenario to a measured force pulse.
+#[utoipa::path(
+    post,
+    path = "/fit",
+    tag = "impact",
+    operation_id = "fit",
+    request_body(content = FitRequest, content_type = "application/json",
+        description = "The scenario (head, impactor, contact; SI units), the contact fields to fit (their given values are the starts and may be omitted), the measured pulse (arrays or CSV) and optionally head_mass."),
+    responses(
+        (status = 200, description = "The fitted parameters with standard errors, 95 % intervals, correlation and identifiability, the goodness of fit, how the search ended (`converged: false` is still a 200, with the best point found) and the fitted scenario's /impact answer at the measured times.",
+            body = FitResponse, content_type = "application/json",
+            headers(("x-request-id" = String, description = "The request's id (the client's, or a new UUID)."))),
+        (status = 422, description = "A rule is violated (`invalid-request`, every field listed: lengths of time and force, too few samples, times not increasing or negative, non-finite values, an unknown or repeated `fit` name, an all-zero pulse), or the solver declines every starting point (`solver-refused`).",
+            body = Problem, content_type = "application/problem+json"),
+        PostErrors,
+    )
+)]
+pub async fn fit(State(state): State<AppState>, body: Result<JsonBody, Problem>) -> Response {
+    let contract = &state.inner.contract;
+    let answered = match body.and_then(|JsonBody(bytes)| {
+        FitRequest::from_json_slice(&bytes, &contract.validator, contract.limits.max_times)
+            .map_err(Problem::from)
+    }) {
+        Ok(case) => {
+            on_solver_pool(&state, "fit", move || {
+                crate::service::fit::fit(&case).map_err(Problem::from)
+            })
+            .await
+        }
+        Err(problem) => Err(problem),
+    };
+    answer_or_problem(JSON, answered)
+}

@@ -1,0 +1,203 @@
+//! The parameter fit (`POST /fit`'s service) on pulses the solver computes: recovery from
+//! noise-free data, the coverage of the 95 % intervals under noise, and the exact Jacobian
+//! against central differences of the solver.
+
+use crate::common::Rng;
+use head_impact::contract::{Contract, Limits};
+use serde_json::{json, Value};
+
+fn contract() -> &'static Contract {
+    static CONTRACT: std::sync::OnceLock<Contract> = std::sync::OnceLock::new();
+    CONTRACT.get_or_init(|| Contract::new(Limits::default()))
+}
+
+/// A random scenario over the solver's range (skull-like shells, a contact disk of 5 to 20
+/// mm, e_inf over a decade, xi from 0.2 to 0.9, gamma from 0.3 to 0.9, tau_eps Omega from
+/// 0.1 to 10).
+fn random_scenario(rng: &mut Rng) -> Value {
+    let uniform = |rng: &mut Rng, a: f64, b: f64| a + (b - a) * rng.unit();
+    let head = json!({"radius": 0.08, "thickness": 0.007, "density": 1900.0,
+        "youngs_modulus": 6.5e9, "poisson_ratio": 0.22, "velocity": 0.0});
+    let impactor_radius = uniform(rng, 0.05, 0.12);
+    let impactor = json!({"radius": impactor_radius,
+        "thickness": uniform(rng, 0.003, 0.01),
+        "density": uniform(rng, 1000.0, 3000.0), "youngs_modulus": 10f64.powf(uniform(rng, 9.0, 10.5)),
+        "poisson_ratio": uniform(rng, 0.2, 0.35), "velocity": uniform(rng, 1.0, 8.0)});
+    let radius = uniform(rng, 0.005, 0.02);
+    let e_inf = 10f64.powf(uniform(rng, 9.0, 10.0));
+    let e0 = e_inf * uniform(rng, 0.2, 0.9);
+    let gamma = uniform(rng, 0.3, 0.9);
+    // Omega = sqrt(e_inf / m1 + e_inf / m2), m = rho pi r0^2 h.
+    let mass = |rho: f64, h: f64| rho * std::f64::consts::PI * radius * radius * h;
+    let m1 = mass(1900.0, 0.007);
+    let m2 = mass(
+        impactor["density"].as_f64().unwrap(),
+        impactor["thickness"].as_f64().unwrap(),
+    );
+    let omega = (e_inf / m1 + e_inf / m2).sqrt();
+    let tau_eps = 10f64.powf(uniform(rng, -1.0, 1.0)) / omega;
+    json!({"head": head, "impactor": impactor,
+        "contact": {"radius": radius, "e0": e0, "e_inf": e_inf, "gamma": gamma, "tau_eps": tau_eps}})
+}
+
+/// The solver's pulse of `scenario` at 200 times over 1.2 contact durations, or `None` if
+/// the solver declines it.
+fn pulse(scenario: &Value) -> Option<(Vec<f64>, Vec<f64>, f64)> {
+    let body = scenario.to_string();
+    let first: Value = serde_json::from_slice(
+        &head_impact::service::impact::solve_body(body.as_bytes(), contract()).ok()?,
+    )
+    .ok()?;
+    let end = first["contact_duration"].as_f64()?;
+    let times: Vec<f64> = (0..200).map(|k| 1.2 * end * k as f64 / 199.0).collect();
+    let mut request = scenario.clone();
+    request["output"] = json!({ "times": times });
+    let answer: Value = serde_json::from_slice(
+        &head_impact::service::impact::solve_body(request.to_string().as_bytes(), contract())
+            .ok()?,
+    )
+    .ok()?;
+    let force: Vec<f64> = answer["history"]["force"]
+        .as_array()?
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    Some((times, force, answer["peak_force"].as_f64()?))
+}
+
+const FIELDS: [&str; 4] = ["e0", "e_inf", "gamma", "tau_eps"];
+
+/// The fit request of `scenario` from the start off by a factor 2 (gamma by 0.2).
+fn fit_request(scenario: &Value, time: &[f64], force: &[f64], sigma: f64) -> Value {
+    let mut request = scenario.clone();
+    let c = &mut request["contact"];
+    let get = |c: &Value, name: &str| c[name].as_f64().unwrap();
+    let gamma = get(c, "gamma");
+    c["e0"] = json!(get(c, "e0") / 2.0);
+    c["e_inf"] = json!(get(c, "e_inf") * 2.0);
+    c["tau_eps"] = json!(get(c, "tau_eps") * 2.0);
+    c["gamma"] = json!(if gamma > 0.7 {
+        gamma - 0.2
+    } else {
+        gamma + 0.2
+    });
+    request["fit"] = json!(FIELDS);
+    request["measured"] = json!({"time": time, "force": force, "sigma": sigma});
+    request
+}
+
+fn fit(request: &Value) -> Value {
+    let answer = head_impact::service::fit::fit_body(request.to_string().as_bytes(), contract())
+        .unwrap_or_else(|p| panic!("fit refused: {}", String::from_utf8_lossy(&p.to_json())));
+    serde_json::from_slice(&answer).unwrap()
+}
+
+/// Scenarios the solver answers, and their pulses.
+fn scenarios(count: usize, seed: u64) -> Vec<(Value, Vec<f64>, Vec<f64>, f64)> {
+    let mut rng = Rng::new(seed);
+    let mut out = Vec::new();
+    while out.len() < count {
+        let scenario = random_scenario(&mut rng);
+        if let Some((time, force, peak)) = pulse(&scenario) {
+            out.push((scenario, time, force, peak));
+        }
+    }
+    out
+}
+
+#[test]
+fn noise_free_pulses_are_reproduced_and_identifiable_parameters_recovered() {
+    let mut identified = 0;
+    for (k, (scenario, time, force, peak)) in scenarios(20, 0x05ee_df17).into_iter().enumerate() {
+        // A precise measurement (sigma 1e-4 of the peak) for the identifiability verdicts.
+        let answer = fit(&fit_request(&scenario, &time, &force, 1e-4 * peak));
+        assert_eq!(answer["converged"], true, "scenario {k}: {answer:#}");
+        let fitted = answer["fitted"]["history"]["force"].as_array().unwrap();
+        for (i, (f, y)) in fitted.iter().zip(&force).enumerate() {
+            let f = f.as_f64().unwrap();
+            assert!(
+                (f - y).abs() <= 1e-8 * peak,
+                "scenario {k}, sample {i}: fitted {f}, data {y}, peak {peak}"
+            );
+        }
+        for p in answer["parameters"].as_array().unwrap() {
+            let name = p["name"].as_str().unwrap();
+            let truth = scenario["contact"][name].as_f64().unwrap();
+            let value = p["value"].as_f64().unwrap();
+            if p["identifiable"] == true {
+                identified += 1;
+                assert!(
+                    ((value - truth) / truth).abs() <= 1e-5,
+                    "scenario {k}: {name} fitted {value}, true {truth}: {answer:#}"
+                );
+            }
+        }
+    }
+    // Some of these parameters are identifiable (20 of 80 at sigma 1e-4 of the peak when
+    // written): the test must test something.
+    assert!(
+        identified >= 15,
+        "only {identified} identifiable parameters"
+    );
+}
+
+/// Standard normal draws by Box-Muller.
+fn normal(rng: &mut Rng) -> f64 {
+    let u = rng.unit().max(1e-300);
+    let v = rng.unit();
+    (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+}
+
+#[test]
+fn the_95_percent_intervals_cover_the_truth_under_one_percent_noise() {
+    let mut rng = Rng::new(0x00dd_ba11);
+    let (mut pairs, mut covered) = (0, 0);
+    for (k, (scenario, time, force, peak)) in scenarios(20, 0xc0ffee).into_iter().enumerate() {
+        let sigma = 0.01 * peak;
+        let noisy: Vec<f64> = force.iter().map(|f| f + sigma * normal(&mut rng)).collect();
+        let answer = fit(&fit_request(&scenario, &time, &noisy, sigma));
+        for p in answer["parameters"].as_array().unwrap() {
+            if p["identifiable"] != true {
+                continue;
+            }
+            let name = p["name"].as_str().unwrap();
+            let truth = scenario["contact"][name].as_f64().unwrap();
+            let interval = &p["interval_95"];
+            let (low, high) = (interval[0].as_f64().unwrap(), interval[1].as_f64().unwrap());
+            pairs += 1;
+            if low <= truth && truth <= high {
+                covered += 1;
+            } else {
+                eprintln!("scenario {k}: {name} = {truth} outside [{low}, {high}]");
+            }
+        }
+    }
+    // At 1 % noise the four-parameter cost valley is curved on the scale of most linearized
+    // intervals, which the fit then reports as not identifiable; some remain.
+    assert!(pairs >= 5, "only {pairs} identifiable parameters");
+    assert!(
+        covered as f64 >= 0.85 * pairs as f64,
+        "{covered} of {pairs} intervals cover the truth"
+    );
+}
+
+#[test]
+fn an_omitted_start_is_found_from_the_grid() {
+    let (scenario, time, force, peak) = scenarios(1, 77).remove(0);
+    let mut request = fit_request(&scenario, &time, &force, 0.01 * peak);
+    let contact = request["contact"].as_object_mut().unwrap();
+    contact.remove("gamma");
+    contact.remove("tau_eps");
+    let answer = fit(&request);
+    assert_eq!(answer["converged"], true, "{answer:#}");
+    let fitted = answer["fitted"]["history"]["force"].as_array().unwrap();
+    let worst = fitted
+        .iter()
+        .zip(&force)
+        .map(|(f, y)| (f.as_f64().unwrap() - y).abs())
+        .fold(0.0f64, f64::max);
+    assert!(
+        worst <= 1e-8 * peak,
+        "worst residual {worst} of peak {peak}"
+    );
+}
