@@ -104,29 +104,45 @@ pub struct FitContact {
     pub tau_eps: Option<f64>,
 }
 
-/// A measured force pulse: `time` and `force` (and optionally `sigma`) as arrays, or `csv`.
+/// A measured force pulse: `time` and `force` (and optionally `sigma`) as arrays, or `csv`,
+/// not both.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(untagged)]
+pub enum Measured {
+    /// The pulse as arrays.
+    Arrays(MeasuredArrays),
+    /// The pulse as CSV text.
+    Csv(MeasuredCsv),
+}
+
+/// A measured force pulse as arrays.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
-pub struct Measured {
+#[schema(title = "MeasuredArrays")]
+pub struct MeasuredArrays {
     /// Sample times (s). Range: finite, >= 0, strictly increasing; as many as `force`, at
-    /// least one more than the fitted fields, at most limits.max_times. Excludes `csv`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// least one more than the fitted fields, at most limits.max_times.
     #[schema(example = json!([0.0, 5e-7, 1e-6]))]
-    pub time: Option<Vec<f64>>,
+    pub time: Vec<f64>,
     /// Measured contact force at each time (N). Range: finite, not all zero.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(example = json!([0.0, 7000.0, 10400.0]))]
-    pub force: Option<Vec<f64>>,
+    pub force: Vec<f64>,
     /// Standard deviation of the force's noise (N): one number for every sample or one per
     /// sample. Range: finite, > 0. Absent: estimated from the residuals.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sigma: Option<Sigma>,
+}
+
+/// A measured force pulse as CSV text.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(title = "MeasuredCsv")]
+pub struct MeasuredCsv {
     /// The pulse as CSV text (no unit of its own; columns in s, N and N): a header
-    /// `time,force` or `time,force,sigma`, then one row per sample. Excludes `time`, `force`
-    /// and `sigma`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// `time,force` or `time,force,sigma`, then one row per sample (at least one more than
+    /// the fitted fields, at most limits.max_times).
     #[schema(example = "time,force\n0,0\n5e-7,7000\n1e-6,10400\n")]
-    pub csv: Option<String>,
+    pub csv: String,
 }
 
 /// The noise's standard deviation (N): one number, or one per sample.

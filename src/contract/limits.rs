@@ -35,9 +35,11 @@ impl Limits {
     /// Writes these limits into `schemas` (`components.schemas`): each is a (component,
     /// property, keyword) whose value the configuration decides.
     pub fn apply(&self, schemas: &mut Map<String, Value>) {
-        let bounds: [(&str, &str, &str, usize); 10] = [
+        let bounds: [(&str, &str, &str, usize); 12] = [
             ("OutputGrid", "samples", "maximum", self.max_samples),
             ("OutputTimes", "times", "maxItems", self.max_times),
+            ("MeasuredArrays", "time", "maxItems", self.max_times),
+            ("MeasuredArrays", "force", "maxItems", self.max_times),
             ("AccelerationPulse", "time", "maxItems", self.max_samples),
             (
                 "AccelerationPulse",

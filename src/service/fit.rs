@@ -18,7 +18,14 @@
 //! Nielsen's rule. A field whose start is omitted is started from a small grid (gamma in
 //! 0.3, 0.6, 0.9; tau_eps in decades around 1/Omega; e_inf from the initial slope
 //! F'(0+) = e_inf (V02 - V01); e0 at 0.3 and 0.8 of e_inf; radius at 0.3, 0.6, 0.9 of R_min);
-//! the three starts of lowest cost are refined and the best end point is kept.
+//! the three starts of lowest cost are refined and the best end point is kept. A refinement
+//! from given starts that ends in a degenerate corner (a logistic coordinate beyond 15) or
+//! does not converge is followed by one from the grid's best start, unless a sigma was given
+//! and the end point's chi-square is below its 0.999 quantile: then the corner explains the
+//! data to within their noise, and is the answer (a parameter the data cannot fix runs off to
+//! its bound, which `identifiable` reports). A fit evaluates the residuals and Jacobian at most
+//! [`MAX_EVALUATIONS`] times over all its starts; when that is spent, the best point so far
+//! is the answer with `converged: false`.
 //!
 //! # Uncertainty
 //!
@@ -43,6 +50,9 @@ use nalgebra::{DMatrix, DVector};
 
 /// Iterations of one refinement at most.
 const MAX_ITERATIONS: usize = 200;
+/// Evaluations (residuals and Jacobian) of one fit at most, over all its starts: the bound on
+/// a fit's time (each evaluation is one solve and one pass over the measured times).
+pub const MAX_EVALUATIONS: usize = 300;
 /// Largest change of one search coordinate in one step.
 const MAX_STEP: f64 = 2.0;
 /// A logistic coordinate beyond this is at its bound (e0 / e_inf or gamma within 3e-7 of 0
@@ -50,6 +60,8 @@ const MAX_STEP: f64 = 2.0;
 const SATURATED: f64 = 15.0;
 /// Starts refined when some starts are omitted.
 const REFINED_STARTS: usize = 3;
+/// Starts refined when the grid is tried after a given start ended in a corner.
+const RETRY_STARTS: usize = 1;
 
 /// The fitted contact fields as values, in a fixed order: radius, e0, e_inf, gamma, tau_eps.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -193,6 +205,8 @@ struct Search<'a> {
     case: &'a FitCase,
     map: Map,
     weights: Vec<f64>,
+    /// Evaluations so far, against [`MAX_EVALUATIONS`].
+    evaluations: std::cell::Cell<usize>,
 }
 
 /// One evaluation: residuals, and the Jacobian dF/dvalue (columns in `fit` order, unweighted).
@@ -205,6 +219,10 @@ struct Evaluation {
 }
 
 impl Search<'_> {
+    fn exhausted(&self) -> bool {
+        self.evaluations.get() >= MAX_EVALUATIONS
+    }
+
     fn scenario(&self, v: &Values) -> Option<Scenario> {
         let base = self.case.case.scenario();
         let contact = Contact::new(v.radius, v.e0, v.e_inf, v.gamma, v.tau_eps).ok()?;
@@ -213,6 +231,7 @@ impl Search<'_> {
 
     /// Residuals and Jacobian at values `v`; `None` where the solver declines.
     fn evaluate(&self, v: Values) -> Option<Evaluation> {
+        self.evaluations.set(self.evaluations.get() + 1);
         let scenario = self.scenario(&v)?;
         let solution = Solution::new(&scenario).ok()?;
         let end = solution.summary().ok()?.contact_duration;
@@ -279,6 +298,14 @@ fn refine(problem: &Search<'_>, start: Vec<f64>) -> Option<Refined> {
     let mut lambda: Option<f64> = None;
     let mut nu = 2.0;
     for iteration in 1..=MAX_ITERATIONS {
+        if problem.exhausted() {
+            return Some(Refined {
+                evaluation: current,
+                iterations: iteration - 1,
+                converged: false,
+                termination: "the evaluation budget of the fit was spent",
+            });
+        }
         let a = jz.transpose() * &jz;
         let g = jz.transpose() * &current.residuals;
         let scale = a.diagonal().max().max(f64::MIN_POSITIVE);
@@ -459,6 +486,14 @@ fn starts(case: &FitCase, map: &Map) -> Vec<Values> {
     starts
 }
 
+/// The chi-square distribution's 0.999 quantile with `dof` degrees of freedom
+/// (Wilson-Hilferty: within 2 % of tables for dof >= 3, slightly above them).
+fn chi_square_999(dof: f64) -> f64 {
+    let z = inverse_normal_cdf(0.999);
+    let k = 2.0 / (9.0 * dof.max(1.0));
+    dof * (1.0 - k + z * k.sqrt()).powi(3)
+}
+
 /// Student's t quantile at probability 0.975 with `dof` degrees of freedom (Cornish-Fisher
 /// expansion about the normal quantile, exact enough for a 95 % interval when dof >= 3).
 fn t_975(dof: usize) -> f64 {
@@ -500,23 +535,35 @@ pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
         Some(sigma) => sigma.iter().map(|s| 1.0 / s).collect(),
         None => vec![1.0; case.time.len()],
     };
-    let problem = Search { case, map, weights };
-    let mut best = refine_from(&problem, starts(case, &problem.map));
+    let problem = Search {
+        case,
+        map,
+        weights,
+        evaluations: std::cell::Cell::new(0),
+    };
+    let mut best = refine_from(&problem, starts(case, &problem.map), REFINED_STARTS);
     // From given starts, an end in a degenerate corner (or no convergence): try the grid too.
+    // A corner is the answer, not a trap, when the end point explains the data to within the
+    // stated noise: its chi-square is below its 0.999 quantile.
+    let dof = (case.time.len() - case.fit.len()) as f64;
+    let within_noise =
+        |r: &Refined| case.sigma.is_some() && 2.0 * r.evaluation.cost <= chi_square_999(dof);
     let cornered = |r: &Refined| {
         let z = problem.map.coordinates(&r.evaluation.values);
         !r.converged
-            || problem.map.fit.iter().zip(&z).any(|(f, z)| {
-                matches!(
-                    f,
-                    FitField::E0 | FitField::EInf | FitField::Gamma | FitField::Radius
-                ) && (z.abs() > SATURATED || !z.is_finite())
-            })
+            || !within_noise(r)
+                && problem.map.fit.iter().zip(&z).any(|(f, z)| {
+                    matches!(
+                        f,
+                        FitField::E0 | FitField::EInf | FitField::Gamma | FitField::Radius
+                    ) && (z.abs() > SATURATED || !z.is_finite())
+                })
     };
     if case.given.iter().all(|g| *g) && best.as_ref().map_or(true, |(r, _)| cornered(r)) {
         let mut all_omitted = case.clone();
         all_omitted.given = vec![false; case.fit.len()];
-        if let Some((other, iterations)) = refine_from(&problem, starts(&all_omitted, &problem.map))
+        if let Some((other, iterations)) =
+            refine_from(&problem, starts(&all_omitted, &problem.map), RETRY_STARTS)
         {
             best = Some(match best {
                 Some((mine, mine_iterations)) if mine.evaluation.cost <= other.evaluation.cost => {
@@ -533,9 +580,13 @@ pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
     answer(case, &problem, best, iterations)
 }
 
-/// Refines the cheapest of `candidates` (three of them when there are several) and keeps the
-/// best end point, with the iterations of all refinements.
-fn refine_from(problem: &Search<'_>, candidates: Vec<Values>) -> Option<(Refined, usize)> {
+/// Refines the cheapest of `candidates` (`refined` of them when there are several) and keeps
+/// the best end point, with the iterations of all refinements.
+fn refine_from(
+    problem: &Search<'_>,
+    candidates: Vec<Values>,
+    refined: usize,
+) -> Option<(Refined, usize)> {
     let mut scored: Vec<(f64, Vec<f64>)> = candidates
         .iter()
         .filter_map(|v| {
@@ -545,14 +596,13 @@ fn refine_from(problem: &Search<'_>, candidates: Vec<Values>) -> Option<(Refined
         })
         .collect();
     scored.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let count = if candidates.len() > 1 {
-        REFINED_STARTS
-    } else {
-        1
-    };
+    let count = if candidates.len() > 1 { refined } else { 1 };
     let mut best: Option<Refined> = None;
     let mut iterations = 0;
     for (_, z) in scored.into_iter().take(count) {
+        if best.is_some() && problem.exhausted() {
+            break;
+        }
         if let Some(refined) = refine(problem, z) {
             iterations += refined.iterations;
             if best
@@ -801,6 +851,20 @@ mod tests {
                 "{dof}: {}",
                 t_975(dof)
             );
+        }
+    }
+
+    #[test]
+    fn the_chi_square_quantile_matches_tables() {
+        // chi-square, 0.999: 3 -> 16.266, 10 -> 29.588, 30 -> 59.703, 100 -> 149.449.
+        for (dof, expected) in [
+            (3.0, 16.266),
+            (10.0, 29.588),
+            (30.0, 59.703),
+            (100.0, 149.449),
+        ] {
+            let q = chi_square_999(dof);
+            assert!((q / expected - 1.0).abs() < 2e-2, "{dof}: {q}");
         }
     }
 

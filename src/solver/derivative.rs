@@ -637,6 +637,23 @@ impl Solution {
     }
 }
 
+/// Sum of a_j b_j in eight lane-wise partial sums, so that the loop vectorises.
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    const LANES: usize = 8;
+    let mut lanes = [0.0f64; LANES];
+    let whole = a.len().min(b.len()) / LANES * LANES;
+    for (a, b) in a[..whole]
+        .chunks_exact(LANES)
+        .zip(b[..whole].chunks_exact(LANES))
+    {
+        for lane in 0..LANES {
+            lanes[lane] += a[lane] * b[lane];
+        }
+    }
+    let tail: f64 = a[whole..].iter().zip(&b[whole..]).map(|(a, b)| a * b).sum();
+    lanes.iter().sum::<f64>() + tail
+}
+
 impl ForceDerivatives<'_> {
     /// dG/dtheta at scaled time tau.
     fn theta_gradient(&self, tau: f64) -> [f64; THETA] {
@@ -746,10 +763,11 @@ impl ForceDerivatives<'_> {
                 .map(|k| d[k] * t.theta[k])
                 .sum()
         };
-        let cut: Vec<f64> = self
-            .cut
+        // Per parameter, its weight on each cut node: contiguous, so that the sums over the
+        // nodes are dot products with one buffer of decays, which vectorise.
+        let cut_columns: Vec<Vec<f64>> = live
             .iter()
-            .flat_map(|dc| live.iter().map(move |t| project(dc, t)))
+            .map(|t| self.cut.iter().map(|dc| project(dc, t)).collect())
             .collect();
         let poles: Vec<(Vec<Complex64>, Vec<Complex64>)> = self
             .poles
@@ -770,6 +788,18 @@ impl ForceDerivatives<'_> {
             .collect();
         let s = &solution.cut.s;
         let c = &solution.cut.c;
+        let cs: Vec<f64> = s.iter().zip(c).map(|(s, c)| s * c).collect();
+        // e^{-s_j tau} at the previous time times e^{-s_j omega dt} is the next time's when the
+        // times are evenly spaced (a measured pulse usually is): one multiplication per node
+        // instead of an exponential, refreshed directly every REFRESH times so that rounding
+        // cannot accumulate. A step within 1e-13 of the time counts as the same step: the
+        // decay's relative error from that is below s_j tau 1e-13.
+        const REFRESH: usize = 16;
+        let mut decays = vec![0.0; s.len()];
+        let mut step_decays = vec![0.0; s.len()];
+        let mut step = f64::NAN;
+        let mut since_refresh = REFRESH;
+        let mut previous = f64::NAN;
         let mut force = Vec::with_capacity(times.len());
         let mut columns: Vec<Vec<f64>> = vec![Vec::with_capacity(times.len()); p];
         let mut gradient = vec![0.0; p];
@@ -779,9 +809,13 @@ impl ForceDerivatives<'_> {
                 for column in &mut columns {
                     column.push(0.0);
                 }
+                since_refresh = REFRESH;
+                previous = t;
                 continue;
             }
             let tau = t * omega;
+            let dt = t - previous;
+            previous = t;
             let (mut value, mut slope) = (0.0, 0.0);
             gradient.iter_mut().for_each(|g| *g = 0.0);
             for (pole, (dr, dq)) in self.poles.iter().zip(&poles) {
@@ -794,15 +828,29 @@ impl ForceDerivatives<'_> {
                 }
             }
             let active = s.partition_point(|&s| s * tau <= NEGLIGIBLE_DECAY);
-            for j in 0..active {
-                let e = decay(s[j] * tau);
-                let ce = c[j] * e;
-                value += ce;
-                slope -= ce * s[j];
-                let row = &cut[j * p..(j + 1) * p];
-                for i in 0..p {
-                    gradient[i] += row[i] * e;
+            let e = &mut decays[..active];
+            let same_step = (dt - step).abs() <= 1e-13 * t;
+            if since_refresh < REFRESH && same_step {
+                for (e, r) in e.iter_mut().zip(&step_decays[..active]) {
+                    *e *= r;
                 }
+                since_refresh += 1;
+            } else {
+                for (e, s) in e.iter_mut().zip(&s[..active]) {
+                    *e = decay(s * tau);
+                }
+                since_refresh = 0;
+                if !same_step && dt > 0.0 {
+                    step = dt;
+                    for (r, s) in step_decays.iter_mut().zip(s) {
+                        *r = decay(s * omega * dt);
+                    }
+                }
+            }
+            value += dot(&c[..active], e);
+            slope -= dot(&cs[..active], e);
+            for (g, column) in gradient.iter_mut().zip(&cut_columns) {
+                *g += dot(&column[..active], e);
             }
             force.push(value * solution.force_scale);
             for (i, (t_i, column)) in live.iter().zip(&mut columns).enumerate() {
@@ -1049,6 +1097,31 @@ mod tests {
                     central[k]
                 );
             }
+        }
+    }
+
+    #[test]
+    fn evenly_spaced_times_give_the_forces_of_direct_evaluation() {
+        // Even steps use the decay recurrence; a change of step, an uneven stretch and the
+        // contact's end switch back to direct evaluation.
+        let s = scenario([0.012, 5e9, 6e9, 0.6, 1e-6], 0.08);
+        let solution = Solution::new(&s).unwrap();
+        let end = solution.summary().unwrap().contact_duration;
+        let last = end.unwrap();
+        let mut times: Vec<f64> = (0..300).map(|k| k as f64 * last / 400.0).collect();
+        times.extend((0..50).map(|k| 0.75 * last + (k * k) as f64 * last / 40_000.0));
+        times.extend((1..120).map(|k| 0.82 * last + k as f64 * last / 500.0));
+        let peak = times
+            .iter()
+            .map(|&t| solution.contact_force(t, end).abs())
+            .fold(0.0, f64::max);
+        let (force, _) =
+            solution
+                .derivatives(&s)
+                .force_and_gradient(&[Parameter::ContactE0], &times, end);
+        for (&t, f) in times.iter().zip(&force) {
+            let direct = solution.contact_force(t, end);
+            assert!((f - direct).abs() <= 1e-13 * peak, "{t}: {f} vs {direct}");
         }
     }
 
