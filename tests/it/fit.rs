@@ -133,6 +133,7 @@ fn noise_free_pulses_are_reproduced_and_identifiable_parameters_recovered() {
             }
         }
     }
+    eprintln!("noise-free: {identified} of 80 parameters identifiable, each recovered");
     // Some of these parameters are identifiable (20 of 80 at sigma 1e-4 of the peak when
     // written): the test must test something.
     assert!(
@@ -174,6 +175,7 @@ fn the_95_percent_intervals_cover_the_truth_under_one_percent_noise() {
     }
     // At 1 % noise the four-parameter cost valley is curved on the scale of most linearized
     // intervals, which the fit then reports as not identifiable; some remain.
+    eprintln!("1 % noise: {covered} of {pairs} identifiable parameters' intervals cover the truth");
     assert!(pairs >= 5, "only {pairs} identifiable parameters");
     assert!(
         covered as f64 >= 0.85 * pairs as f64,
