@@ -528,6 +528,74 @@ async function locus(event) {
   $("locus-status").textContent = "Done.";
 }
 
+// --- fit -----------------------------------------------------------------------------------
+
+const FIT_UNITS = { radius: "m", e0: "N/m", e_inf: "N/m", gamma: "", tau_eps: "s" };
+
+// The fitted curve over the data, drawn here (POST /fit answers JSON only). The markup holds
+// numbers and fixed words only; the HTML parser gives <svg> its namespace.
+function fitPlot(time, data, fitted) {
+  const [width, height, pad] = [640, 320, 48];
+  const tMax = Math.max(...time) || 1;
+  const fMin = Math.min(0, ...data, ...fitted);
+  const fMax = Math.max(...data, ...fitted) || 1;
+  const x = (t) => (pad + ((width - 2 * pad) * t) / tMax).toFixed(2);
+  const y = (f) => (height - pad - ((height - 2 * pad) * (f - fMin)) / (fMax - fMin)).toFixed(2);
+  const dots = time.map((t, i) => `<circle class="measured" cx="${x(t)}" cy="${y(data[i])}" r="2.5" fill="none" stroke="#888"/>`);
+  const line = time.map((t, i) => `${x(t)},${y(fitted[i])}`).join(" ");
+  $("fit-plot").innerHTML = `<svg viewBox="0 0 ${width} ${height}" role="img" aria-label="Measured force (dots) and the fitted model (line)">
+<line x1="${pad}" y1="${y(fMin)}" x2="${width - pad}" y2="${y(fMin)}" stroke="currentColor"/>
+<line x1="${pad}" y1="${y(fMin)}" x2="${pad}" y2="${pad}" stroke="currentColor"/>
+<text x="${width / 2}" y="${height - 10}" text-anchor="middle">time (s), 0 to ${significant(tMax, 3)}</text>
+<text x="8" y="${pad - 12}">force (N), up to ${significant(fMax, 3)}</text>
+${dots.join("\n")}
+<polyline class="fitted" points="${line}" fill="none" stroke="#c0392b" stroke-width="2"/></svg>`;
+}
+
+function fitExample() {
+  if (!lastJson) return;
+  const history = JSON.parse(lastJson).history;
+  const rows = history.time.map((t, i) => `${t},${history.force[i]}`);
+  $("measured.csv").value = ["time,force", ...rows].join("\n") + "\n";
+}
+
+async function fit(event) {
+  event.preventDefault();
+  const forms = [$("scenario"), $("fit-form")];
+  const box = $("fit-problem");
+  clearProblems(box, forms);
+  const fields = [...document.querySelectorAll('#fit-form input[name="fit"]:checked')].map((i) => i.value);
+  const { head, impactor, contact, head_mass } = scenarioRequest();
+  const body = { head, impactor, contact, fit: fields, measured: { csv: $("measured.csv").value } };
+  if (head_mass !== undefined) body.head_mass = head_mass;
+  $("fit-status").textContent = "Fitting…";
+  const { response, text } = await post("/fit", body, "application/json");
+  if (!response.ok) {
+    showProblem(text, box, forms);
+    $("fit-status").textContent = `The service answered ${response.status}.`;
+    return;
+  }
+  const answer = JSON.parse(text);
+  const rows = $("fit-table").tBodies[0];
+  rows.replaceChildren();
+  for (const p of answer.parameters) {
+    const unit = FIT_UNITS[p.name] ?? "";
+    const row = rows.insertRow();
+    row.insertCell().textContent = `contact.${p.name}`;
+    row.insertCell().textContent = withUnit(p.value, unit);
+    row.insertCell().textContent = p.standard_error === null ? "–" : withUnit(p.standard_error, unit);
+    row.insertCell().textContent = p.interval_95 === null
+      ? "–" : `[${withUnit(p.interval_95[0], unit)}, ${withUnit(p.interval_95[1], unit)}]`;
+    row.insertCell().textContent = p.identifiable ? "yes" : "no";
+  }
+  $("fit-table").hidden = false;
+  $("fit-statistics").textContent = `${answer.converged ? "Converged" : "Not converged"} (${answer.termination}) after ${answer.iterations} iterations; residual RMS ${withUnit(answer.residual_rms, "N")}, R² ${significant(answer.r_squared, 6)}.`;
+  const history = answer.fitted.history;
+  const data = $("measured.csv").value.trim().split(/\r?\n/).slice(1).map((line) => Number(line.split(",")[1]));
+  fitPlot(history.time, data, history.force);
+  $("fit-status").textContent = "Done.";
+}
+
 // --- tabs (WAI-ARIA tabs pattern: arrows, Home and End move between tabs) -----------------
 
 function selectTab(tab) {
@@ -559,6 +627,8 @@ document.addEventListener("DOMContentLoaded", async () => {
   });
   $("sweep-form").addEventListener("submit", sweep);
   $("locus-form").addEventListener("submit", locus);
+  $("fit-form").addEventListener("submit", fit);
+  $("fit-example").addEventListener("click", fitExample);
   for (const tab of document.querySelectorAll('[role="tab"]')) {
     tab.addEventListener("click", () => selectTab(tab));
     tab.addEventListener("keydown", onTabKey);

@@ -1,7 +1,8 @@
 //! `solve`: the solver alone for the first reference case (poles, cut rule, summary and the
 //! force history on a uniform grid over the contact), with 256 and 4096 samples: the figures
 //! of the solver issue. `impact`: the whole computation behind POST /impact for the same
-//! requests, severity block and response assembly included (serialization excluded).
+//! requests, severity block and response assembly included (serialization excluded), and
+//! `impact/256+sensitivities` with the sensitivities block as well.
 //! `parse`: one POST /impact body (the first reference case) to its validated computation:
 //! the JSON parse, the check against the published schema and the domain's rules.
 
@@ -52,6 +53,12 @@ fn solve(c: &mut Criterion) {
             b.iter(|| head_impact::service::impact(black_box(req)).expect("solves"))
         });
     }
+    // The same 256-sample request with the sensitivities block (issue 14: aim at most 3x
+    // impact/256).
+    let req = request(256).with_sensitivities(true);
+    group.bench_function("256+sensitivities", |b| {
+        b.iter(|| head_impact::service::impact(black_box(&req)).expect("solves"))
+    });
     group.finish();
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),

@@ -10,7 +10,8 @@ only) against a running head-impact server, and checks the page at GET /:
 2. on load the page computes the example and draws the force plot (one curve, 256 points);
 3. every number it shows equals the API's answer for the same request body (the exact value in
    `data-value`, the displayed text to its 5 significant digits);
-4. the sweep and root-locus tabs draw their plots;
+4. the sweep and root-locus tabs draw their plots; the fit tab fits the example's own force
+   history (CSV) back to the form's values and draws the fitted curve over the data;
 5. an invalid value (contact.gamma = 1.5, submitted with the Enter key) shows the service's
    message next to that field, marks it invalid and moves the focus to it;
 6. on a 400 px wide window nothing overflows sideways;
@@ -116,7 +117,7 @@ def api(app, path, body, accept="application/json"):
 
 UNITS = {
     "": 1.0, "N": 1.0, "kN": 1e3, "MN": 1e6, "s": 1.0, "ns": 1e-9, "µs": 1e-6, "ms": 1e-3,
-    "Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9, "kg": 1.0, "g": 1.0, "m/s": 1.0, "N s": 1.0,
+    "Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9, "kg": 1.0, "g": 1.0, "m/s": 1.0, "N s": 1.0, "N/m": 1.0,
 }
 
 
@@ -284,6 +285,28 @@ def check_other_documents(browser, app, screenshot):
     print(f"browser-test: without the document the form says {box!r}")
 
 
+def check_fit(browser):
+    """The fit tab fits the example's own force history (as CSV) and shows the estimates, which
+    are the form's values, and draws the fitted curve over the data."""
+    browser.do("POST", f"/element/{browser.element('#tab-fit')}/click", {})
+    browser.do("POST", f"/element/{browser.element('#fit-example')}/click", {})
+    browser.do("POST", f"/element/{browser.element('#fit-form button[type=submit]')}/click", {})
+    rows = browser.wait_for("the fit's estimates", """
+        const table = document.getElementById('fit-table');
+        return !table.hidden && document.getElementById('fit-status').textContent === 'Done.'
+          ? table.tBodies[0].rows.length : 0""")
+    assert rows == 4, f"the fit table has {rows} rows"
+    dots, points = browser.script("""
+        return [document.querySelectorAll('#fit-plot svg circle.measured').length,
+                document.querySelector('#fit-plot svg polyline.fitted').getAttribute('points').trim().split(/\\s+/).length]""")
+    assert dots == 256 and points == 256, f"the fit plot has {dots} data points and a curve of {points}"
+    shown, given = browser.script("""
+        return [document.getElementById('fit-table').tBodies[0].rows[0].cells[1].textContent,
+                document.querySelector('[name="contact.e0"]').value]""")
+    assert abs(shown_quantity(shown) / float(given) - 1) <= 5e-5, f"fitted e0 {shown!r}, the data's {given}"
+    print(f"browser-test: the fit tab fits the example's pulse ({rows} estimates, e0 {shown}) and draws it")
+
+
 def check(browser, app, screenshot):
     browser.do("POST", "/url", {"url": app + "/"})
     state = browser.wait_for("the example's answer", STATE)
@@ -319,6 +342,7 @@ def check(browser, app, screenshot):
     browser.do("POST", f"/element/{browser.element('#locus-form button[type=submit]')}/click", {})
     branches = browser.wait_for("the root-locus plot", CURVES.format("locus-plot"))
     print(f"browser-test: the sweep tab draws {curves} curves, the locus tab {branches} branches")
+    check_fit(browser)
     browser.do("POST", f"/element/{browser.element('#tab-history')}/click", {})
 
     gamma = browser.element('[name="contact.gamma"]')

@@ -22,6 +22,14 @@ use serde_json::{Map, Value};
 /// Redraws of an invalid sample within its strata, then as many anywhere, before it fails.
 const REDRAWS_IN_STRATUM: usize = 16;
 const REDRAWS_ANYWHERE: usize = 48;
+/// Redraws of a whole draw at most, per sample on average: each costs a validation of the
+/// body, and a distribution that rarely meets the rules between fields must not cost
+/// 64 validations for every sample (tens of seconds at the largest `samples`).
+const REDRAWS_PER_SAMPLE: usize = 4;
+/// When this many samples come first and none is valid after its redraws, no sample is taken
+/// to be: the draw is answered as the base's faults (at most 1e-9 likely to be wrong when one
+/// draw in a hundred is valid).
+const FAILED_PREFIX: usize = 32;
 
 /// Offset of the redraw generator's seed from the hypercube's: another stream, so that a
 /// redraw does not shift the other samples.
@@ -111,7 +119,11 @@ pub fn draw(case: &UncertaintyCase, validator: &Validator) -> Result<Draws, Vec<
     let mut values = Vec::with_capacity(n);
     let mut jobs = Vec::with_capacity(n);
     let mut first_faults: Option<Vec<FieldError>> = None;
-    for point in &strata {
+    let mut redraws_left = REDRAWS_PER_SAMPLE * n + REDRAWS_IN_STRATUM + REDRAWS_ANYWHERE;
+    for (index, point) in strata.iter().enumerate() {
+        if index == FAILED_PREFIX && jobs.iter().all(Result::is_err) {
+            break;
+        }
         let mut x: Vec<f64> = point
             .iter()
             .enumerate()
@@ -121,6 +133,10 @@ pub fn draw(case: &UncertaintyCase, validator: &Validator) -> Result<Draws, Vec<
         if result.is_err() {
             redrawn += 1;
             for attempt in 0..REDRAWS_IN_STRATUM + REDRAWS_ANYWHERE {
+                if redraws_left == 0 {
+                    break;
+                }
+                redraws_left -= 1;
                 x = point
                     .iter()
                     .enumerate()
