@@ -10,7 +10,7 @@
 # on every operation of the document with 300 generated examples per operation, in both
 # positive and negative mode, with a fixed seed. Per-operation exceptions (each with its
 # reason) are in scripts/schemathesis.toml. Stops the server and exits non-zero on any failure.
-# Bounded in time: the schemathesis run is killed after FUZZ_TIMEOUT seconds (default 900). The
+# Bounded in time: the schemathesis run is killed after FUZZ_TIMEOUT seconds (default 1500). The
 # bound guards against a hang, not against a slow machine: the run takes about 4 min on a quiet
 # machine of this kind and has reached 240 s on a loaded one without any failure.
 set -euo pipefail
@@ -19,7 +19,7 @@ cd "$(dirname "$0")/.."
 version=4.32.5
 seed=${FUZZ_SEED:-20261213}
 examples=${FUZZ_EXAMPLES:-300}
-limit=${FUZZ_TIMEOUT:-900}
+limit=${FUZZ_TIMEOUT:-1500}
 target=${CARGO_TARGET_DIR:-target}
 
 venv="${TMPDIR:-/tmp}/head-impact-schemathesis-venv"

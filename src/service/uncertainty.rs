@@ -24,8 +24,10 @@ const REDRAWS_IN_STRATUM: usize = 16;
 const REDRAWS_ANYWHERE: usize = 48;
 /// Redraws of a whole draw at most, per sample on average: each costs a validation of the
 /// body, and a distribution that rarely meets the rules between fields must not cost
-/// 64 validations for every sample (tens of seconds at the largest `samples`).
-const REDRAWS_PER_SAMPLE: usize = 4;
+/// 64 validations for every sample (tens of seconds at the largest `samples`). A sample whose
+/// stratum is wholly invalid takes the 16 in-stratum redraws and a few more, so fewer than
+/// about 20 would fail samples that today's rule finds.
+const REDRAWS_PER_SAMPLE: usize = 20;
 /// When this many samples come first and none is valid after its redraws, no sample is taken
 /// to be: the draw is answered as the base's faults (at most 1e-9 likely to be wrong when one
 /// draw in a hundred is valid).
