@@ -11,8 +11,8 @@
 # positive and negative mode, with a fixed seed. Per-operation exceptions (each with its
 # reason) are in scripts/schemathesis.toml. Stops the server and exits non-zero on any failure.
 # Bounded in time: the schemathesis run is killed after FUZZ_TIMEOUT seconds (default 1500). The
-# bound guards against a hang, not against a slow machine: the run takes about 4 min on a quiet
-# machine of this kind and has reached 240 s on a loaded one without any failure.
+# bound guards against a hang, not against a slow machine: with POST /fit the run took 347 s in
+# a clean-clone CI run and 724 s beside other work on this machine (2026-12-16).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
