@@ -92,8 +92,8 @@ pub struct ImpactRequest {
     pub head_mass: Option<f64>,
     /// Whether the answer carries `sensitivities` (no unit): the exact derivative and the
     /// elasticity of each summary figure and of HIC15 with respect to every numeric field.
-    /// Default false. Part of the cache key. Known limitation: in some scenarios a derivative
-    /// differs from central differences by up to 0.4 % (docs/fit.md).
+    /// Default false. Part of the cache key. Checked against central differences of the solver
+    /// within 1e-5 (docs/fit.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(example = false)]
     pub sensitivities: Option<bool>,

@@ -147,6 +147,9 @@ fn panel(h: &Integrand<'_>, lo: f64, hi: f64) -> Panel {
 pub(crate) struct CutRule {
     pub s: Vec<f64>,
     pub c: Vec<f64>,
+    /// The windows whose spikes are single nodes of the rule (at their `node_s`): their
+    /// coefficients are not w h(s), which the derivatives must know.
+    pub windows: Vec<Window>,
 }
 
 /// Zeros closer than this to the lip (in u = ln q) are handled by a [`Window`].
@@ -171,9 +174,13 @@ const WINDOW_HALF_WIDTH: f64 = 1e-7;
 /// by the trapezoid rule on the window's edges (smooth there, on the window's scale).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Window {
-    centre: f64,
-    half_width: f64,
-    node_s: f64,
+    /// The zero, as u = ln q on its sheet.
+    pub u: num_complex::Complex64,
+    /// Centre and half-width of the window, in x = ln s.
+    pub centre: f64,
+    pub half_width: f64,
+    /// The node that carries the window's mass.
+    pub node_s: f64,
     node_c: f64,
     zero: num_complex::Complex64,
     residue: num_complex::Complex64,
@@ -191,6 +198,7 @@ impl Window {
             * if eta > 0.0 { 1.0 } else { -1.0 }
             * residue.re;
         Self {
+            u,
             centre: u.re,
             half_width,
             node_s: s_star,
@@ -399,6 +407,7 @@ pub(crate) fn cut_rule(
     Ok(CutRule {
         s: nodes.iter().map(|n| n.0).collect(),
         c: nodes.iter().map(|n| n.1).collect(),
+        windows: windows.to_vec(),
     })
 }
 

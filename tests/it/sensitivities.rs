@@ -135,7 +135,6 @@ fn the_reference_cases_agree_with_central_differences() {
 }
 
 #[test]
-#[ignore = "known: some random scenarios differ by up to 0.4 % (d peak_force / d contact.e0, scenario 22); not yet explained"]
 fn random_scenarios_agree_with_central_differences() {
     let mut rng = Rng::new(0x5e45_1717);
     let uniform = |rng: &mut Rng, a: f64, b: f64| a + (b - a) * rng.unit();
@@ -164,6 +163,7 @@ fn random_scenarios_agree_with_central_differences() {
             compared += n;
         }
     }
+    eprintln!("{compared} derivatives compared over {scenarios} random scenarios");
     assert!(compared > 5000, "only {compared} derivatives compared");
 }
 
