@@ -41,10 +41,11 @@ pub fn sensitivities(
     let derivatives = solution.derivatives(scenario);
     let mut out = Sensitivities::default();
     let window = solution.force_integral(hic15.t1, hic15.t2, summary.contact_duration);
-    for parameter in Parameter::ALL {
+    let figures = derivatives.summaries(&Parameter::ALL, summary);
+    let integrals = derivatives.integrals(&Parameter::ALL, hic15.t1, hic15.t2);
+    for ((parameter, d), dj) in Parameter::ALL.into_iter().zip(figures).zip(integrals) {
         let path = parameter.path().to_owned();
         let x = parameter.value(scenario);
-        let d = derivatives.summary(parameter, summary);
         out.peak_force.insert(
             path.clone(),
             entry(d.map(|d| d.peak_force), x, summary.peak_force),
@@ -64,7 +65,7 @@ pub fn sensitivities(
             entry(d.map(|d| d.impulse), x, summary.impulse),
         );
         let hic = (hic15.value > 0.0 && window > 0.0)
-            .then(|| derivatives.integral(parameter, hic15.t1, hic15.t2))
+            .then_some(dj)
             .flatten()
             .map(|dj| 2.5 * hic15.value * dj / window);
         out.hic15.insert(path, entry(hic, x, hic15.value));

@@ -350,6 +350,8 @@ struct Coefficients {
     reduced: bool,
     /// gamma = 1: x = q exactly.
     integer: bool,
+    /// e^{i gamma pi}, the phase of q^gamma on the upper lip.
+    lip: Dual,
 }
 
 /// P, P', L, L' and M at one point (the coefficients' forms of [`super::transform`]).
@@ -367,6 +369,18 @@ impl Coefficients {
         let gamma = seed(GAMMA);
         let a = (seed(A_SCALED).ln() * gamma).exp();
         let c = a / seed(XI);
+        let angle = gamma * PI;
+        let lip = Dual {
+            v: Complex64::new(angle.cos().v.re, angle.sin().v.re),
+            d: {
+                let (cos, sin) = (angle.cos(), angle.sin());
+                let mut d = [ZERO; THETA];
+                for (k, v) in d.iter_mut().enumerate() {
+                    *v = Complex64::new(cos.d[k].re, sin.d[k].re);
+                }
+                d
+            },
+        };
         Self {
             b1: seed(B1),
             b2: seed(B2),
@@ -379,6 +393,7 @@ impl Coefficients {
             c,
             reduced,
             integer: theta[GAMMA] == 1.0,
+            lip,
         }
     }
 
@@ -513,19 +528,7 @@ impl Coefficients {
         let q = Dual::real(-s);
         let f = self.forms(q);
         // q^g = s^g e^{i g pi}, built on the upper lip explicitly.
-        let angle = self.gamma * PI;
-        let lip = Dual {
-            v: Complex64::new(angle.cos().v.re, angle.sin().v.re),
-            d: {
-                let (cos, sin) = (angle.cos(), angle.sin());
-                let mut d = [ZERO; THETA];
-                for (k, v) in d.iter_mut().enumerate() {
-                    *v = Complex64::new(cos.d[k].re, sin.d[k].re);
-                }
-                d
-            },
-        };
-        let power = (self.gamma * x).exp() * lip;
+        let power = (self.gamma * x).exp() * self.lip;
         let rho = (self.a * power + 1.0) / (self.c * power + 1.0);
         let d = f.p * rho + f.l;
         let ratio = f.m / d;
@@ -559,6 +562,14 @@ struct PoleDerivative {
     weight: f64,
     dq: [Complex64; THETA],
     dresidue: [Complex64; THETA],
+}
+
+/// The parameter-independent part of the derivatives at one time ([`ForceDerivatives::probe`]).
+struct Probe {
+    t: f64,
+    jet: super::Jet,
+    gradient: [[f64; THETA]; 3],
+    integral: f64,
 }
 
 /// The tangents of theta, Omega and E0 along one request field.
@@ -1016,16 +1027,26 @@ impl ForceDerivatives<'_> {
         out
     }
 
-    /// Derivatives along `parameter` at time t > 0: (dF, dF', d int_0^t F dt), in N, N/s and
-    /// N s per unit of the parameter; `None` where the force has no derivative.
-    fn at(&self, parameter: Parameter, t: f64) -> Option<[f64; 3]> {
-        let tangent = self.tangent(parameter)?;
+    /// What the derivatives at time t > 0 need whatever the parameter: G's jet, the rows of
+    /// [`Self::theta_jet`] and the integral of G from 0 (the expensive part: a pass over the
+    /// terms and nodes; each parameter then costs a few dot products of length 9).
+    fn probe(&self, t: f64) -> Probe {
+        let tau = t * self.solution.omega;
+        Probe {
+            t,
+            jet: self.solution.jet(tau),
+            gradient: self.theta_jet(tau),
+            integral: self.solution.integral_between(0.0, tau),
+        }
+    }
+
+    /// Derivatives along `tangent` at a probe's time: (dF, dF', d int_0^t F dt), in N, N/s and
+    /// N s per unit of the parameter.
+    fn at(&self, tangent: &Tangent, probe: &Probe) -> [f64; 3] {
         let solution = self.solution;
         let omega = solution.omega;
         let e0 = solution.force_scale * omega;
-        let tau = t * omega;
-        let jet = solution.jet(tau);
-        let gradient = self.theta_jet(tau);
+        let (t, jet, gradient) = (probe.t, probe.jet, &probe.gradient);
         let inner = |row: &[f64; THETA]| -> f64 {
             row.iter().zip(&tangent.theta).map(|(g, d)| g * d).sum()
         };
@@ -1035,56 +1056,68 @@ impl ForceDerivatives<'_> {
         let rate =
             tangent.e0 * jet.slope + e0 * (inner(&gradient[1]) + jet.curvature * t * tangent.omega);
         // int_0^t F = (E0 / Omega^2) H(Omega t).
-        let h = solution.integral_between(0.0, tau);
         let scale = e0 / (omega * omega);
         let integral = scale
-            * ((tangent.e0 / e0 - 2.0 * tangent.omega / omega) * h
+            * ((tangent.e0 / e0 - 2.0 * tangent.omega / omega) * probe.integral
                 + inner(&gradient[2])
                 + jet.value * t * tangent.omega);
-        Some([force, rate, integral])
+        [force, rate, integral]
     }
 
-    /// The derivatives of the summary figures along `parameter` (see [`SummaryDerivatives`]);
-    /// `None` where the force has no derivative along it.
-    pub fn summary(&self, parameter: Parameter, summary: &Summary) -> Option<SummaryDerivatives> {
+    /// The derivatives of the summary figures along each of `parameters` (see
+    /// [`SummaryDerivatives`]); `None` where the force has no derivative along one.
+    pub fn summaries(
+        &self,
+        parameters: &[Parameter],
+        summary: &Summary,
+    ) -> Vec<Option<SummaryDerivatives>> {
         let solution = self.solution;
         let omega = solution.omega;
         let e0 = solution.force_scale * omega;
-        let peak = summary.time_of_peak;
-        let [d_peak, d_rate, _] = self.at(parameter, peak)?;
-        let curvature = e0 * omega * solution.jet(peak * omega).curvature;
-        let (contact_duration, impulse) = match summary.contact_duration {
-            Some(end) => {
-                let [d_force, _, d_integral] = self.at(parameter, end)?;
-                let slope = e0 * solution.jet(end * omega).slope;
-                (Some(-d_force / slope), d_integral)
-            }
-            None => {
-                // Over [0, horizon], horizon = 200 / Omega.
-                let horizon = summary.horizon;
-                let [_, _, d_integral] = self.at(parameter, horizon)?;
-                let d_horizon = -horizon / omega * self.tangent(parameter)?.omega;
-                (None, d_integral + solution.model_force(horizon) * d_horizon)
-            }
-        };
-        Some(SummaryDerivatives {
-            peak_force: d_peak,
-            time_of_peak: -d_rate / curvature,
-            contact_duration,
-            impulse,
-        })
+        let peak = self.probe(summary.time_of_peak);
+        let curvature = e0 * omega * peak.jet.curvature;
+        let end = self.probe(summary.contact_duration.unwrap_or(summary.horizon));
+        let end_slope = e0 * end.jet.slope;
+        parameters
+            .iter()
+            .map(|&parameter| {
+                let tangent = self.tangent(parameter)?;
+                let [d_peak, d_rate, _] = self.at(&tangent, &peak);
+                let [d_force, _, d_integral] = self.at(&tangent, &end);
+                let (contact_duration, impulse) = match summary.contact_duration {
+                    Some(_) => (Some(-d_force / end_slope), d_integral),
+                    None => {
+                        // Over [0, horizon], horizon = 200 / Omega.
+                        let horizon = summary.horizon;
+                        let d_horizon = -horizon / omega * tangent.omega;
+                        (None, d_integral + solution.model_force(horizon) * d_horizon)
+                    }
+                };
+                Some(SummaryDerivatives {
+                    peak_force: d_peak,
+                    time_of_peak: -d_rate / curvature,
+                    contact_duration,
+                    impulse,
+                })
+            })
+            .collect()
     }
 
-    /// d/dp of int_{t1}^{t2} F dt with the ends fixed (N s per unit of the parameter).
-    pub fn integral(&self, parameter: Parameter, t1: f64, t2: f64) -> Option<f64> {
-        let at = |t: f64| -> Option<f64> {
-            if t <= 0.0 {
-                Some(0.0)
-            } else {
-                Some(self.at(parameter, t)?[2])
-            }
+    /// d/dp of int_{t1}^{t2} F dt with the ends fixed (N s per unit of the parameter), for
+    /// each of `parameters`; `None` where the force has no derivative along one.
+    pub fn integrals(&self, parameters: &[Parameter], t1: f64, t2: f64) -> Vec<Option<f64>> {
+        let probe = |t: f64| (t > 0.0).then(|| self.probe(t));
+        let (first, second) = (probe(t1), probe(t2));
+        let at = |tangent: &Tangent, probe: &Option<Probe>| {
+            probe.as_ref().map_or(0.0, |p| self.at(tangent, p)[2])
         };
-        Some(at(t2)? - at(t1)?)
+        parameters
+            .iter()
+            .map(|&parameter| {
+                let tangent = self.tangent(parameter)?;
+                Some(at(&tangent, &second) - at(&tangent, &first))
+            })
+            .collect()
     }
 
     fn tangent(&self, parameter: Parameter) -> Option<Tangent> {
@@ -1170,9 +1203,9 @@ mod tests {
     fn check_summary(s: &Scenario) {
         let solution = Solution::new(s).unwrap();
         let summary = solution.summary().unwrap();
-        let derivatives = solution.derivatives(s);
-        for p in Parameter::ALL {
-            let Some(exact) = derivatives.summary(p, &summary) else {
+        let derivatives = solution.derivatives(s).summaries(&Parameter::ALL, &summary);
+        for (p, exact) in Parameter::ALL.into_iter().zip(derivatives) {
+            let Some(exact) = exact else {
                 assert!(p == Parameter::ContactGamma && s.contact().gamma() == 1.0);
                 continue;
             };
