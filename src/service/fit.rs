@@ -370,21 +370,24 @@ fn refine(problem: &Search<'_>, start: Vec<f64>) -> Option<Refined> {
                 }
             }
             _ => {
-                lambda = Some(lam * nu);
-                nu *= 2.0;
-                if lam > 1e20 * scale.max(1.0) {
-                    // No step decreases the cost: a minimum to within rounding when the
-                    // gradient is negligible against the curvature.
-                    let converged = predicted <= 1e-12 * current.cost.max(f64::MIN_POSITIVE);
+                // A failed step that promised nothing above rounding: a minimum, without
+                // raising lambda a dozen more times (ten evaluations of the benchmark's 115).
+                if predicted <= 1e-12 * current.cost.max(f64::MIN_POSITIVE) {
                     return Some(Refined {
                         evaluation: current,
                         iterations: iteration,
-                        converged,
-                        termination: if converged {
-                            "no step decreases the cost further (a minimum to rounding)"
-                        } else {
-                            "no step decreases the cost (the search stalled)"
-                        },
+                        converged: true,
+                        termination: "no step decreases the cost further (a minimum to rounding)",
+                    });
+                }
+                lambda = Some(lam * nu);
+                nu *= 2.0;
+                if lam > 1e20 * scale.max(1.0) {
+                    return Some(Refined {
+                        evaluation: current,
+                        iterations: iteration,
+                        converged: false,
+                        termination: "no step decreases the cost (the search stalled)",
                     });
                 }
             }
