@@ -64,9 +64,8 @@ pub fn sensitivities(
             path.clone(),
             entry(d.map(|d| d.impulse), x, summary.impulse),
         );
-        let hic = (hic15.value > 0.0 && window > 0.0)
-            .then_some(dj)
-            .flatten()
+        let hic = dj
+            .filter(|_| hic15.value > 0.0 && window > 0.0)
             .map(|dj| 2.5 * hic15.value * dj / window);
         out.hic15.insert(path, entry(hic, x, hic15.value));
     }

@@ -496,8 +496,8 @@ impl Coefficients {
         let q = u.exp();
         let residue = m * q / d_u;
         let edges = [
-            window.centre - window.half_width,
-            window.centre + window.half_width,
+            window.centre() - window.half_width,
+            window.centre() + window.half_width,
         ];
         let (s_a, s_b) = (edges[0].exp(), edges[1].exp());
         let logarithms = (q + s_b).ln() - (q + s_a).ln();
@@ -687,7 +687,7 @@ impl Solution {
                 }
             })
             .collect();
-        let cut = self
+        let mut cut: Vec<[f64; THETA]> = self
             .cut
             .s
             .iter()
@@ -702,8 +702,7 @@ impl Solution {
                 }
                 out
             })
-            .collect::<Vec<_>>();
-        let mut cut = cut;
+            .collect();
         let mut moments = Vec::new();
         for window in &self.cut.windows {
             if let Some(j) = self.cut.s.iter().position(|&s| s == window.node_s) {

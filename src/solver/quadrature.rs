@@ -176,8 +176,7 @@ const WINDOW_HALF_WIDTH: f64 = 1e-7;
 pub(crate) struct Window {
     /// The zero, as u = ln q on its sheet.
     pub u: num_complex::Complex64,
-    /// Centre and half-width of the window, in x = ln s.
-    pub centre: f64,
+    /// Half-width of the window in x = ln s (its centre is ln |q| = Re u).
     pub half_width: f64,
     /// The node that carries the window's mass.
     pub node_s: f64,
@@ -199,13 +198,17 @@ impl Window {
             * residue.re;
         Self {
             u,
-            centre: u.re,
             half_width,
             node_s: s_star,
             node_c: mass,
             zero: num_complex::Complex64::new(-s_star * (std::f64::consts::PI - u.im).cos(), eta),
             residue,
         }
+    }
+
+    /// The window's centre in x = ln s.
+    pub fn centre(&self) -> f64 {
+        self.u.re
     }
 
     /// The pole term's share of h at x = ln s: -(1/pi) Im[R / (-s - q_k)] s.
@@ -228,7 +231,11 @@ pub(crate) fn cut_rule(
     splits: &[f64],
     windows: &[Window],
 ) -> Result<CutRule, SolveError> {
-    let outside_windows = |x: f64| !windows.iter().any(|w| (x - w.centre).abs() < w.half_width);
+    let outside_windows = |x: f64| {
+        !windows
+            .iter()
+            .any(|w| (x - w.centre()).abs() < w.half_width)
+    };
     let h = |x: f64| {
         if outside_windows(x) {
             transform.cut_density_log(x)
@@ -247,7 +254,7 @@ pub(crate) fn cut_rule(
         }
     };
     let mut features = features.to_vec();
-    features.extend(windows.iter().map(|w| (w.centre, w.half_width)));
+    features.extend(windows.iter().map(|w| (w.centre(), w.half_width)));
     let features = &features[..];
     let g = transform.gamma;
     let tolerance = 1e-13 * scale;
@@ -394,7 +401,7 @@ pub(crate) fn cut_rule(
     for w in windows {
         // The rest of h over the window, by the trapezoid on its edges.
         let regular = w.half_width
-            * [w.centre - w.half_width, w.centre + w.half_width]
+            * [w.centre() - w.half_width, w.centre() + w.half_width]
                 .iter()
                 .map(|&x| transform.cut_density_log(x) - w.pole_part(x))
                 .sum::<f64>();
