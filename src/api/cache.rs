@@ -135,14 +135,19 @@ pub struct InternalError(pub String);
 /// Bounded, weighed, optionally expiring cache with in-flight de-duplication.
 #[derive(Clone)]
 pub struct ResponseCache {
-    cache: Cache<Arc<ImpactCase>, Answer>,
+    cache: Cache<Arc<ImpactCase>, Answer, KeyHasher>,
     /// Small request bodies already parsed, by their exact bytes: a repeated body skips the
     /// JSON parse and validation (equal bytes always give the same request).
-    bodies: Cache<Bytes, Arc<ImpactCase>>,
+    bodies: Cache<Bytes, Arc<ImpactCase>, KeyHasher>,
     capacity: u64,
     /// The shared tier behind memory, if configured.
     redis: Option<RedisTier>,
 }
+
+/// The hasher of both tiers' keys: foldhash, seeded at random per process (a key is made of
+/// request numbers, so a predictable hash would let requests collide on purpose); hashing the
+/// 21 or so words of a key with SipHash cost more than looking it up.
+type KeyHasher = foldhash::fast::RandomState;
 
 /// Bodies up to this size are remembered by their bytes.
 pub const REMEMBERED_BODY_BYTES: usize = 16 * 1024;
@@ -196,8 +201,8 @@ impl ResponseCache {
             bodies = bodies.time_to_live(ttl);
         }
         Self {
-            cache: builder.build(),
-            bodies: bodies.build(),
+            cache: builder.build_with_hasher(KeyHasher::default()),
+            bodies: bodies.build_with_hasher(KeyHasher::default()),
             capacity: max_bytes,
             redis: None,
         }

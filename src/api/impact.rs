@@ -7,7 +7,7 @@ use super::cache::{with_cache_status, Answer, Tier};
 use super::documented::{NotAcceptable, PostErrors};
 use super::extract::{parse_off_the_workers, JsonBody};
 use super::negotiate::{self, vary_on_accept, CSV, JSON, SVG};
-use super::pool::solve_blocking;
+use super::pool::{solve_blocking, solve_inline};
 use super::represent;
 use super::state::AppState;
 use crate::contract::answer::ImpactResponse;
@@ -163,13 +163,17 @@ async fn answer(
         }
     };
     let solver_key = key.clone();
+    let solve = async move {
+        if is_short(&solver_key) {
+            solve_inline(state, || crate::service::impact(&solver_key)).await
+        } else {
+            solve_blocking(state, move || crate::service::impact(&solver_key)).await
+        }
+    };
     let (answer, tier) = state
         .inner
         .cache
-        .get_or_compute(
-            key,
-            solve_blocking(state, move || crate::service::impact(&solver_key)),
-        )
+        .get_or_compute(key, solve)
         .await
         .map_err(|e| {
             tracing::error!(error = %e, "solve failed");
@@ -181,4 +185,15 @@ async fn answer(
         state.inner.metrics.cache_miss();
     }
     Ok((answer, tier))
+}
+
+/// Most output times of a computation solved on the async worker itself rather than on the
+/// blocking pool. Up to here (without sensitivities) a solve takes about 100 µs on the reference
+/// cases, of the order of what a hand-off to the pool and back costs; `/health` then waits at
+/// most one such solve per worker. Larger work keeps the workers free for the others.
+const INLINE_MAX_TIMES: usize = 1024;
+
+/// Whether `case` is short enough to solve inline ([`INLINE_MAX_TIMES`]).
+fn is_short(case: &crate::domain::ImpactCase) -> bool {
+    !case.sensitivities() && case.output().times_count() <= INLINE_MAX_TIMES
 }

@@ -14,15 +14,13 @@
 //!   `application/x-ndjson` stream of a batch sends.
 
 use super::cache::{Answer, InternalError, Solved, Tier};
-use super::metrics::Metrics;
-use super::pool::{answer_of, panic_message};
+use super::pool::counted;
 use super::state::AppState;
 use crate::contract::{Problem, ProblemKind};
 use crate::domain::ImpactCase;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
-use std::time::Instant;
 use tokio::sync::mpsc;
 
 /// Largest number of items one worker solves under one permit before it lets others queue.
@@ -187,7 +185,7 @@ async fn worker(
             let _permit = permit;
             let mut answers = Vec::with_capacity(end - start);
             for job in &chunk_jobs[start..end] {
-                let answer = solve_now(&job.request, &metrics);
+                let answer = counted(&metrics, || crate::service::impact(&job.request));
                 for &index in &job.indices {
                     metrics.cache_miss();
                     let _ = chunk_sink.send(report(index, answer.clone(), Tier::Miss));
@@ -206,7 +204,7 @@ async fn worker(
                 }
             }
             Err(e) => {
-                // Not reached: solve_now catches panics. Report the items rather than lose them.
+                // Not reached: `counted` catches panics. Report the items rather than lose them.
                 tracing::error!(error = %e, "a batch chunk failed");
                 for job in &jobs[start..end] {
                     for &index in &job.indices {
@@ -215,28 +213,6 @@ async fn worker(
                     }
                 }
             }
-        }
-    }
-}
-
-/// One solve, timed and counted like those of `POST /impact`; a panic becomes an
-/// [`InternalError`] of this item only.
-fn solve_now(request: &ImpactCase, metrics: &Metrics) -> Result<Answer, InternalError> {
-    metrics.solver_started();
-    let start = Instant::now();
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        crate::service::impact(request)
-    })) {
-        Ok(result) => {
-            metrics.solver_finished(start.elapsed(), result.is_ok());
-            answer_of(result)
-        }
-        Err(payload) => {
-            metrics.solver_failed();
-            Err(InternalError(format!(
-                "the solver panicked: {}",
-                panic_message(payload.as_ref())
-            )))
         }
     }
 }

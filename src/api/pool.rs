@@ -3,6 +3,7 @@
 //! even if the request that started it has gone away.
 
 use super::cache::{Answer, InternalError, Solved};
+use super::metrics::Metrics;
 use super::state::AppState;
 use crate::contract::answer::ImpactResponse;
 use crate::contract::Problem;
@@ -21,34 +22,68 @@ pub async fn solve_blocking<F>(state: &AppState, solver: F) -> Result<Answer, In
 where
     F: FnOnce() -> Result<ImpactResponse, SolveError> + Send + 'static,
 {
-    let permit = state
-        .solver_permit()
-        .await
-        .map_err(|e| InternalError(format!("solver pool closed: {e}")))?;
+    let permit = solver_permit(state).await?;
     let metrics = state.inner.metrics.clone();
     let job = tokio::task::spawn_blocking(move || {
         let _permit = permit;
-        metrics.solver_started();
-        let start = Instant::now();
-        let result = solver();
-        metrics.solver_finished(start.elapsed(), result.is_ok());
-        answer_of(result)
+        counted(&metrics, solver)
     });
-    match job.await {
-        Ok(result) => result,
-        Err(e) => {
-            state.inner.metrics.solver_failed();
-            let cause = if e.is_panic() {
-                format!(
-                    "the solver panicked: {}",
-                    panic_message(e.into_panic().as_ref())
-                )
-            } else {
-                format!("the solver task was cancelled: {e}")
-            };
-            Err(InternalError(cause))
+    job.await.unwrap_or_else(|e| {
+        // Not a panic (`counted` catches those): the runtime is shutting down.
+        state.inner.metrics.solver_failed();
+        Err(InternalError(format!("the solver task was cancelled: {e}")))
+    })
+}
+
+/// [`solve_blocking`] for a computation known to be short: run at once on the calling async
+/// worker, under a solver permit all the same. Handing a solve of about 100 µs to the blocking
+/// pool and back costs two thread wake-ups and a cross-thread hand-off, of the order of the
+/// solve itself (`docs/performance.md`).
+///
+/// # Errors
+/// As [`solve_blocking`].
+pub async fn solve_inline<F>(state: &AppState, solver: F) -> Result<Answer, InternalError>
+where
+    F: FnOnce() -> Result<ImpactResponse, SolveError>,
+{
+    let _permit = solver_permit(state).await?;
+    counted(&state.inner.metrics, solver)
+}
+
+/// Runs `solver` where it is called, with its run, time and outcome counted, and makes its
+/// answer; a panic becomes an [`InternalError`] carrying the panic message. Every solve of an
+/// `/impact` answer (single, inline or not, and each item of a batch) goes through here.
+///
+/// # Errors
+/// The solver panicked, or the answer cannot be serialized.
+pub fn counted<F>(metrics: &Metrics, solver: F) -> Result<Answer, InternalError>
+where
+    F: FnOnce() -> Result<ImpactResponse, SolveError>,
+{
+    metrics.solver_started();
+    let start = Instant::now();
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(solver)) {
+        Ok(result) => {
+            metrics.solver_finished(start.elapsed(), result.is_ok());
+            answer_of(result)
+        }
+        Err(payload) => {
+            metrics.solver_failed();
+            Err(InternalError(format!(
+                "the solver panicked: {}",
+                panic_message(payload.as_ref())
+            )))
         }
     }
+}
+
+async fn solver_permit(
+    state: &AppState,
+) -> Result<tokio::sync::OwnedSemaphorePermit, InternalError> {
+    state
+        .solver_permit()
+        .await
+        .map_err(|e| InternalError(format!("solver pool closed: {e}")))
 }
 
 /// The cacheable [`Answer`] of one solver result: the typed answer with its exact 200 body, or
@@ -145,6 +180,22 @@ mod tests {
             .render(CacheGauges::default(), LoadGauges::default());
         assert!(text.contains("head_impact_solver_failures_total 1"));
         // The permit came back: another solve can run at once.
+        assert_eq!(
+            state.inner.solver_permits.available_permits(),
+            Settings::default().solver_concurrency()
+        );
+    }
+
+    #[tokio::test]
+    async fn a_panicking_inline_solve_is_an_internal_error_and_counted() {
+        let state = AppState::new(&Settings::default());
+        let result = solve_inline(&state, || panic!("solver bug inline")).await;
+        let error = result.unwrap_err();
+        assert!(error.0.contains("solver bug inline"), "{error}");
+        let text = state
+            .metrics()
+            .render(CacheGauges::default(), LoadGauges::default());
+        assert!(text.contains("head_impact_solver_failures_total 1"));
         assert_eq!(
             state.inner.solver_permits.available_permits(),
             Settings::default().solver_concurrency()

@@ -28,6 +28,14 @@ impl Default for OutputSpec {
 impl OutputSpec {
     /// Number of samples when the request does not say.
     pub const DEFAULT_SAMPLES: usize = 256;
+
+    /// How many times the history is reported at.
+    pub fn times_count(&self) -> usize {
+        match self {
+            OutputSpec::Grid { samples, .. } => *samples,
+            OutputSpec::Times(times) => times.len(),
+        }
+    }
 }
 
 /// The key word of a request that asks for the sensitivities block.

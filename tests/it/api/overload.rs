@@ -24,9 +24,44 @@ struct Outcomes {
     other: AtomicUsize,
 }
 
+/// A small request (the default 256 samples), which the server solves on its async workers
+/// rather than on the blocking pool. `variant` as for [`largest_request`].
+fn small_request(variant: usize) -> String {
+    edited_case(|r| {
+        r["impactor"]["velocity"] = json!(3.0 + variant as f64 * 1e-6);
+    })
+}
+
+/// Requests admitted at once in the saturation tests.
+const IN_FLIGHT: usize = 6;
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn health_answers_while_impact_is_saturated_with_the_largest_requests() {
-    const IN_FLIGHT: usize = 6;
+    let max_samples = crate::common::test_settings().limits.max_samples;
+    // Each solve takes long enough that the server stays full: every admitted request in flight.
+    health_answers_while_saturated_with(
+        move |n| largest_request(n, max_samples),
+        Some(IN_FLIGHT - 1),
+    )
+    .await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn health_answers_while_impact_is_saturated_with_small_requests_solved_inline() {
+    // These are answered about as fast as the clients of this test send them (a shed client
+    // waits 20 ms): the server is full at times, not at every probe.
+    health_answers_while_saturated_with(small_request, None).await;
+}
+
+/// Four times as many clients as the server admits send `request(n)` back to back, each a new
+/// parameter set; `/health` must answer within a liveness probe's timeout all the while.
+/// Requests must be solved and shed while it is probed, and with `busy`, at least that many
+/// requests must be in flight at 30 of the 40 probes.
+async fn health_answers_while_saturated_with(
+    request: impl Fn(usize) -> String + Send + Sync + 'static,
+    busy: Option<usize>,
+) {
+    let request = Arc::new(request);
     let app = Arc::new(
         spawn_app_with(|s| {
             s.server.max_in_flight = IN_FLIGHT;
@@ -34,19 +69,23 @@ async fn health_answers_while_impact_is_saturated_with_the_largest_requests() {
         })
         .await,
     );
-    let max_samples = crate::common::test_settings().limits.max_samples;
     let stop = Arc::new(AtomicBool::new(false));
     let outcomes = Arc::new(Outcomes::default());
     let variant = Arc::new(AtomicUsize::new(0));
     let mut load = Vec::new();
     // Four times as many clients as the server admits, each sending back to back.
     for _ in 0..4 * IN_FLIGHT {
-        let (app, stop, outcomes, variant) =
-            (app.clone(), stop.clone(), outcomes.clone(), variant.clone());
+        let (app, stop, outcomes, variant, request) = (
+            app.clone(),
+            stop.clone(),
+            outcomes.clone(),
+            variant.clone(),
+            request.clone(),
+        );
         load.push(tokio::spawn(async move {
             while !stop.load(Ordering::Relaxed) {
                 let n = variant.fetch_add(1, Ordering::Relaxed);
-                let response = app.post_impact(largest_request(n, max_samples)).await;
+                let response = app.post_impact(request(n)).await;
                 match response.status().as_u16() {
                     200 => {
                         let _ = response.bytes().await.unwrap();
@@ -73,17 +112,25 @@ async fn health_answers_while_impact_is_saturated_with_the_largest_requests() {
     }
     let mut latencies = Vec::new();
     let mut saturated_probes = 0;
+    let counts = |o: &Outcomes| {
+        (
+            o.solved.load(Ordering::Relaxed),
+            o.shed.load(Ordering::Relaxed),
+        )
+    };
+    let before = counts(&outcomes);
     for _ in 0..40 {
         let started = Instant::now();
         let response = app.get("/health").await;
         latencies.push(started.elapsed());
         assert_eq!(response.status(), 200);
         let in_flight = app.metric("head_impact_requests_in_flight").await;
-        if in_flight >= (IN_FLIGHT - 1) as f64 {
+        if in_flight >= busy.unwrap_or(0) as f64 {
             saturated_probes += 1;
         }
         tokio::time::sleep(Duration::from_millis(25)).await;
     }
+    let after = counts(&outcomes);
     stop.store(true, Ordering::Relaxed);
     for task in load {
         task.await.unwrap();
@@ -95,9 +142,16 @@ async fn health_answers_while_impact_is_saturated_with_the_largest_requests() {
     );
     eprintln!(
         "health under saturation: median {median:?}, worst {worst:?}; {} solved, {} shed, \
-         {saturated_probes}/40 probes while full",
+         {saturated_probes}/40 probes with {busy:?} or more in flight; while probing \
+         {} solved, {} shed",
         outcomes.solved.load(Ordering::Relaxed),
         outcomes.shed.load(Ordering::Relaxed),
+        after.0 - before.0,
+        after.1 - before.1,
+    );
+    assert!(
+        after.0 > before.0 && after.1 > before.1,
+        "solved and shed while /health was probed"
     );
     assert_eq!(
         outcomes.other.load(Ordering::Relaxed),
@@ -113,8 +167,8 @@ async fn health_answers_while_impact_is_saturated_with_the_largest_requests() {
         "the admitted are solved"
     );
     assert!(
-        saturated_probes >= 30,
-        "{saturated_probes} of 40 probes while full"
+        busy.is_none() || saturated_probes >= 30,
+        "{saturated_probes} of 40 probes with {busy:?} or more in flight"
     );
     // A liveness probe's bound (a Kubernetes default timeout is 1 s), not a speed figure.
     assert!(worst < Duration::from_secs(1), "worst /health {worst:?}");
