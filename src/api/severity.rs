@@ -28,7 +28,7 @@ use axum::response::Response;
         (status = 200, description = "The criteria.",
             body = SeverityResponse, content_type = "application/json",
             headers(("x-request-id" = String, description = "The request's id (the client's, or a new UUID)."))),
-        (status = 422, description = "The JSON breaks rules of the contract, every violation listed in `errors` (`invalid-request`): non-finite values, times not strictly increasing, length mismatch, fewer than 2 or more than limits.max_samples samples, mass <= 0, unknown unit or CFC class, non-uniform sampling or too low a sampling rate for the filter, unknown fields.",
+        (status = 422, description = "The JSON breaks rules of the contract, every violation listed in `errors` (`invalid-request`): non-finite values, times not strictly increasing, length mismatch, fewer than 2 or more than limits.max_samples samples, mass <= 0, unknown unit or CFC class, non-uniform sampling or too low a sampling rate for the filter, unknown fields; criteria that overflow the floating-point range (accelerations far beyond any physical pulse).",
             body = Problem, content_type = "application/problem+json"),
         PostErrors,
     )
@@ -41,7 +41,7 @@ pub async fn severity(State(state): State<AppState>, body: Result<JsonBody, Prob
             on_solver_pool(&state, "severity", move || {
                 let request =
                     SeverityRequest::from_json_slice(&bytes, &parser.inner.contract.validator)?;
-                Ok(crate::service::severity::severity(&request))
+                crate::service::severity::severity(&request)
             })
             .await
         }

@@ -1,18 +1,36 @@
 //! `POST /severity`: head injury criteria of any acceleration pulse.
 
 use crate::contract::answer::{CriteriaResponse, FilterResponse, SeverityResponse};
-use crate::contract::severity::SeverityCase;
+use crate::contract::severity::{SeverityCase, SeverityInput};
+use crate::contract::Problem;
+use crate::domain::FieldError;
 use crate::severity;
 
 /// The answer of `POST /severity` for a validated request.
-pub fn severity(request: &SeverityCase) -> SeverityResponse {
+///
+/// # Errors
+/// An `invalid-request` problem naming the record's values (`acceleration` or `force`) when
+/// a criterion overflows the floating-point range: the samples are finite, but no physical
+/// pulse has an acceleration near 1e123 g.
+pub fn severity(request: &SeverityCase) -> Result<SeverityResponse, Problem> {
     let criteria = severity::Criteria::of(request.pulse());
-    SeverityResponse {
+    if !criteria.is_finite() {
+        let field = match request.input() {
+            SeverityInput::Acceleration(_) => "acceleration",
+            SeverityInput::Force { .. } => "force",
+        };
+        return Err(Problem::invalid(vec![FieldError::new(
+            field,
+            "the criteria of this record overflow the floating-point range (HIC or GSI above \
+             1.8e308): its accelerations are far beyond any physical pulse",
+        )]));
+    }
+    Ok(SeverityResponse {
         samples: request.pulse().time().len(),
         filter: request.filter().map(|class| FilterResponse {
             cfc: class.number(),
             method: severity::filter::METHOD.to_owned(),
         }),
         criteria: CriteriaResponse::from(&criteria),
-    }
+    })
 }

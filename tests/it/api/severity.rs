@@ -302,6 +302,18 @@ async fn every_severity_rule_names_its_field() {
         (with("mass", json!(1.0)), "mass"),
         (with("force", json!([0.0, 1.0, 2.0, 0.0])), "force"),
         (without(&["acceleration", "unit"]), "acceleration"),
+        // Finite samples whose HIC and GSI overflow (found by the contract fuzzing: the answer
+        // was a 200 with null criteria).
+        (
+            json!({"time": [-2.2250738585e-313, 5273869467439393.0],
+                   "acceleration": [-6.979980984442791e16, 1.7976931348623155e308],
+                   "unit": "m/s2"}),
+            "acceleration",
+        ),
+        (
+            json!({"time": [0.0, 0.01], "force": [0.0, 1e300], "mass": 1.0}),
+            "force",
+        ),
         (with("zz_unknown", json!(1)), "zz_unknown"),
         // Filter rules: 500 Hz sampling is too slow for CFC 1000; uneven steps for any class.
         (with("cfc", json!(1000)), "cfc"),
