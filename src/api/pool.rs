@@ -173,25 +173,25 @@ mod tests {
     async fn a_panicking_solve_is_an_internal_error_and_counted() {
         let state = AppState::new(&Settings::default());
         let result = solve_blocking(&state, || panic!("solver bug")).await;
-        let error = result.unwrap_err();
-        assert!(error.0.contains("solver bug"), "{error}");
-        let text = state
-            .metrics()
-            .render(CacheGauges::default(), LoadGauges::default());
-        assert!(text.contains("head_impact_solver_failures_total 1"));
-        // The permit came back: another solve can run at once.
-        assert_eq!(
-            state.inner.solver_permits.available_permits(),
-            Settings::default().solver_concurrency()
-        );
+        assert_panic_is_counted(&state, result, "solver bug");
     }
 
     #[tokio::test]
     async fn a_panicking_inline_solve_is_an_internal_error_and_counted() {
         let state = AppState::new(&Settings::default());
         let result = solve_inline(&state, || panic!("solver bug inline")).await;
+        assert_panic_is_counted(&state, result, "solver bug inline");
+    }
+
+    /// The panic's message is in the error, the failure counted once, and the permit came
+    /// back: another solve can run at once.
+    fn assert_panic_is_counted(
+        state: &AppState,
+        result: Result<Answer, InternalError>,
+        message: &str,
+    ) {
         let error = result.unwrap_err();
-        assert!(error.0.contains("solver bug inline"), "{error}");
+        assert!(error.0.contains(message), "{error}");
         let text = state
             .metrics()
             .render(CacheGauges::default(), LoadGauges::default());
