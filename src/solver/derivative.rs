@@ -17,8 +17,8 @@
 //!   the total derivative including the motion of the pole;
 //! - the cut rule's nodes x_j = ln s_j are kept and its weights c_j = w_j h(x_j; theta)
 //!   differentiated: dc_j = c_j dh / h with h, the cut density, in dual arithmetic; a window's
-//!   node (a zero at the lip, [`Window`]) has its own derivative, which moves with the zero
-//!   ([`Coefficients::window_derivative`]);
+//!   nodes (a zero at the lip, [`Window`]) have their own derivatives, which move with the
+//!   zero ([`Coefficients::window_derivative`]);
 //! - theta, Omega and E0 depend on the request fields through the derived quantities
 //!   ([`crate::domain::Derived`]); their tangents come from the same formulas in dual
 //!   arithmetic, and the chain rule combines:
@@ -37,7 +37,8 @@
 //! field that changes the two bodies' damping rates differently when they are equal (the
 //! reduced transform of equal bodies has divided out their common factor).
 
-use super::{decay::decay, quadrature::Window, Solution, Summary, NEGLIGIBLE_DECAY};
+use super::quadrature::{window_pole_sums, Window, WindowNumber};
+use super::{decay::decay, Solution, Summary, NEGLIGIBLE_DECAY};
 use crate::domain::Scenario;
 use num_complex::Complex64;
 use std::f64::consts::PI;
@@ -300,6 +301,12 @@ impl Sub for Dual {
         self
     }
 }
+impl WindowNumber for Dual {
+    fn ln(self) -> Self {
+        Dual::ln(self)
+    }
+}
+
 impl Neg for Dual {
     type Output = Self;
     fn neg(self) -> Self {
@@ -464,28 +471,11 @@ impl Coefficients {
         (d, d_q, f.m)
     }
 
-    /// d c / d theta of a window's node ([`Window`]): the window stays fixed in ln s while the
-    /// zero q_k moves by dq = -D_theta / D_u (in u = ln q) and its residue R with it, so
-    ///
-    /// ```text
-    /// c = (1/pi) Im[R (ln(s_b + q_k) - ln(s_a + q_k))]           (the pole part over [s_a, s_b])
-    ///   + w sum_{x = ln s_a, ln s_b} (h(x) - pole part(x))         (the rest, by the trapezoid)
-    /// ```
-    ///
-    /// (Im(s + q_k) keeps its sign along the window, so the principal logarithms are
-    /// continuous.) The spike's tails outside the window stay with the ordinary nodes.
-    ///
-    /// The node carries the mass at s_w = |q_k|, its decay at one point: exact while the spike
-    /// is centred on s_w, where its first moment M1 = int_window p (s - s_w) ds vanishes, but
-    /// not as the zero moves along the cut. So the second result is dM1 / dtheta, with
-    ///
-    /// ```text
-    /// M1 = (1/pi) Im[R ((s_b - s_a) - (q_k + s_w) (ln(s_b + q_k) - ln(s_a + q_k)))]
-    /// ```
-    ///
-    /// and the window adds e^{-s_w tau} (dc - tau dM1) to dG (the next moment is of order
-    /// W^2 tau^2, W the window's width, and negligible).
-    fn window_derivative(&self, window: &Window) -> ([f64; THETA], [f64; THETA]) {
+    /// d c_j / d theta of a window's nodes ([`Window`]): the window stays fixed in s while the
+    /// zero q_k moves by dq = -D_theta / D_u (in u = ln q) and its residue R with it, so the
+    /// pole term's Legendre sums and the regular part W g_j (h - p)(s_j) are differentiated as
+    /// they stand (the spike's tails outside the window stay with the ordinary nodes).
+    fn window_derivative(&self, window: &Window) -> Vec<(f64, [f64; THETA])> {
         let (d, d_u, _) = self.at_log(Dual::constant(window.u));
         let mut du = [ZERO; THETA];
         for (k, x) in du.iter_mut().enumerate() {
@@ -495,31 +485,29 @@ impl Coefficients {
         let (_, d_u, m) = self.at_log(u);
         let q = u.exp();
         let residue = m * q / d_u;
-        let edges = [
-            window.centre() - window.half_width,
-            window.centre() + window.half_width,
-        ];
-        let (s_a, s_b) = (edges[0].exp(), edges[1].exp());
-        let logarithms = (q + s_b).ln() - (q + s_a).ln();
-        let mass = residue * logarithms;
-        let moment = residue * (Dual::real(s_b - s_a) - (q + window.node_s) * logarithms);
-        let mut first_moment = [0.0; THETA];
-        for (o, m) in first_moment.iter_mut().zip(moment.d) {
-            *o = m.im / PI;
-        }
-        let mut out = [0.0; THETA];
-        for (o, m) in out.iter_mut().zip(mass.d) {
-            *o = m.im / PI;
-        }
-        for x in edges {
-            let s = x.exp();
-            let h = self.cut_density(x);
-            let pole = residue / (Dual::real(-s) - q);
-            for (k, o) in out.iter_mut().enumerate() {
-                *o += window.half_width * (h.d[k].re + pole.d[k].im * s / PI);
+        // The value as the rule has it (its branch), the motion of the zero.
+        let offset = Dual {
+            v: window.offset,
+            d: q.d,
+        };
+        let sums = window_pole_sums(residue, offset, window.half_s);
+        let mut rows: Vec<(f64, [f64; THETA])> = window
+            .nodes
+            .iter()
+            .zip(sums)
+            .map(|(&(s, _), sum)| (s, sum.d.map(|d| d.im / PI)))
+            .collect();
+        for (j, s) in window.regular_nodes().into_iter().enumerate() {
+            let h = self.cut_density(s.ln());
+            let pole = residue / (q + s);
+            let weight = window.half_s * window.regular_weight(j);
+            let mut row = [0.0; THETA];
+            for (k, o) in row.iter_mut().enumerate() {
+                *o = weight * (h.d[k].re / s - pole.d[k].im / PI);
             }
+            rows.push((s, row));
         }
-        (out, first_moment)
+        rows
     }
 
     /// The cut density h(x) = -(1/pi) Im[M/D](s e^{+i pi}) s at s = e^x, on the upper lip.
@@ -587,9 +575,6 @@ pub struct ForceDerivatives<'a> {
     poles: Vec<PoleDerivative>,
     /// dc_j / dtheta for the cut rule's coefficients.
     cut: Vec<[f64; THETA]>,
-    /// Per window node j, dM1 / dtheta of its mass's first moment about s_j (see
-    /// [`Coefficients::window_derivative`]): the term -tau dM1 e^{-s_j tau} of dG.
-    moments: Vec<(usize, [f64; THETA])>,
     reduced: bool,
     /// Tangents of every parameter, in [`Parameter::ALL`]'s order; `None` where the force has no
     /// derivative.
@@ -703,12 +688,11 @@ impl Solution {
                 out
             })
             .collect();
-        let mut moments = Vec::new();
         for window in &self.cut.windows {
-            if let Some(j) = self.cut.s.iter().position(|&s| s == window.node_s) {
-                let (coefficient, moment) = coefficients.window_derivative(window);
-                cut[j] = coefficient;
-                moments.push((j, moment));
+            for (node, row) in coefficients.window_derivative(window) {
+                if let Some(j) = self.cut.s.iter().position(|&s| s == node) {
+                    cut[j] = row;
+                }
             }
         }
         let tangents = Parameter::ALL
@@ -730,7 +714,6 @@ impl Solution {
             solution: self,
             poles,
             cut,
-            moments,
             reduced,
             tangents,
         }
@@ -771,12 +754,6 @@ impl ForceDerivatives<'_> {
             let e = decay(s * tau);
             for (o, d) in out.iter_mut().zip(dc) {
                 *o += d * e;
-            }
-        }
-        for (j, moment) in self.moments.iter().filter(|(j, _)| *j < active) {
-            let e = decay(s[*j] * tau);
-            for (o, m) in out.iter_mut().zip(moment) {
-                *o -= tau * m * e;
             }
         }
         if self.reduced {
@@ -875,11 +852,6 @@ impl ForceDerivatives<'_> {
             .iter()
             .map(|t| self.cut.iter().map(|dc| project(dc, t)).collect())
             .collect();
-        let moments: Vec<(usize, Vec<f64>)> = self
-            .moments
-            .iter()
-            .map(|(j, m)| (*j, live.iter().map(|t| project(m, t)).collect()))
-            .collect();
         let poles: Vec<(Vec<Complex64>, Vec<Complex64>)> = self
             .poles
             .iter()
@@ -963,11 +935,6 @@ impl ForceDerivatives<'_> {
             for (g, column) in gradient.iter_mut().zip(&cut_columns) {
                 *g += dot(&column[..active], e);
             }
-            for (j, moment) in moments.iter().filter(|(j, _)| *j < active) {
-                for (g, m) in gradient.iter_mut().zip(moment) {
-                    *g -= tau * m * e[*j];
-                }
-            }
             force.push(value * solution.force_scale);
             for (i, (t_i, column)) in live.iter().zip(&mut columns).enumerate() {
                 let relative = t_i.e0 / e0 - t_i.omega / omega;
@@ -1006,16 +973,6 @@ impl ForceDerivatives<'_> {
                 out[0][k] += d * e;
                 out[1][k] -= d * s * e;
                 out[2][k] += d * (1.0 - e) / s;
-            }
-        }
-        // -tau dM1 e^{-s tau}, its tau-derivative and its integral from 0.
-        for (j, moment) in &self.moments {
-            let (s, e) = (s[*j], if *j < active { decay(s[*j] * tau) } else { 0.0 });
-            let integral = (1.0 - e * (1.0 + s * tau)) / (s * s);
-            for (k, &m) in moment.iter().enumerate() {
-                out[0][k] -= tau * m * e;
-                out[1][k] += m * e * (s * tau - 1.0);
-                out[2][k] -= m * integral;
             }
         }
         if self.reduced {
@@ -1341,8 +1298,8 @@ mod tests {
     }
 
     /// A zero 7e-8 rad from the lip, near the head's damping rate (the cut rule gives it a
-    /// window), which moves along the cut fast as the damping rates change: the window's mass
-    /// and its first moment must move with it (0.4 % and 0.1 % errors before they did).
+    /// window), which moves along the cut fast as the damping rates change: the window's rule
+    /// must move with it (0.4 % errors before it did).
     #[test]
     fn a_zero_in_a_window_at_the_lip_matches_central_differences() {
         let head = Shell::new(
@@ -1382,7 +1339,7 @@ mod tests {
         );
         check(&s, &Parameter::ALL);
         check_summary(&s);
-        // The one-pass form carries the moment term as well.
+        // The one-pass form carries the window's rows as well.
         let times: Vec<f64> = (1..60).map(|k| 1e-7 * k as f64).collect();
         let separate = solution
             .derivatives(&s)

@@ -332,6 +332,30 @@ impl Solution {
             })
             .collect();
         let mut features = zeros.lip_features;
+        // rho = (1 + a x)/(1 + c x) has its zero and pole at q^g = -1/a, -1/c, just beyond the
+        // lip (at arg q = pi/g) when gamma is near 1: the integrand varies on that scale there.
+        let beyond = PI * (1.0 - t.gamma) / t.gamma;
+        if beyond < 1.0 {
+            features.push((-t.a.ln() / t.gamma, beyond));
+            features.push((-t.c.ln() / t.gamma, beyond));
+        }
+        let splits = [t.b1.ln(), t.b2.ln()];
+        // Every place in ln s where the integrand has structure, for the windows' room.
+        let landmarks: Vec<f64> = zeros
+            .on_cut
+            .iter()
+            .chain(&zeros.near_lip)
+            .map(|u| u.re)
+            .chain(features.iter().map(|f| f.0))
+            .chain(splits)
+            .collect();
+        let room = |u: Complex64| {
+            landmarks
+                .iter()
+                .map(|&x| (x - u.re).abs())
+                .filter(|&gap| gap > 0.0)
+                .fold(f64::INFINITY, f64::min)
+        };
         let mut windows = Vec::new();
         for &u in &zeros.on_cut {
             // Too close to the lip for the contour to count it, but the spike's tails beyond
@@ -344,25 +368,17 @@ impl Solution {
                     weight: 2.0,
                 });
             }
-            windows.push(quadrature::Window::new(u, residue));
+            windows.push(quadrature::Window::new(u, residue, room(u)));
         }
         for &u in &zeros.near_lip {
             let distance = (PI - u.im).abs();
             if distance < quadrature::WINDOW_DISTANCE {
-                windows.push(quadrature::Window::new(u, residue_at(u)));
+                windows.push(quadrature::Window::new(u, residue_at(u), room(u)));
             } else {
                 features.push((u.re, distance));
             }
         }
-        // rho = (1 + a x)/(1 + c x) has its zero and pole at q^g = -1/a, -1/c, just beyond the
-        // lip (at arg q = pi/g) when gamma is near 1: the integrand varies on that scale there.
-        let beyond = PI * (1.0 - t.gamma) / t.gamma;
-        if beyond < 1.0 {
-            features.push((-t.a.ln() / t.gamma, beyond));
-            features.push((-t.c.ln() / t.gamma, beyond));
-        }
         let scale: f64 = terms.iter().map(|term| 2.0 * term.residue.norm()).sum();
-        let splits = [t.b1.ln(), t.b2.ln()];
         let cut = quadrature::cut_rule(t, scale, &features, &splits, &windows)?;
         Ok((terms, cut, census))
     }

@@ -154,55 +154,181 @@ pub(crate) struct CutRule {
 
 /// Zeros closer than this to the lip (in u = ln q) are handled by a [`Window`].
 pub(crate) const WINDOW_DISTANCE: f64 = 1e-6;
-/// Least half-width in ln s of the window around such a zero; ten times the zero's distance
-/// when that is more, so the spike's core is inside.
-const WINDOW_HALF_WIDTH: f64 = 1e-7;
+/// Half-width of the window around such a zero, relative to |q_k| (at least 5000 times the
+/// zero's distance from the lip, so the spike's core is inside). Outside the window D is
+/// evaluated in double precision with a relative error of order 1e-16 / (distance from the
+/// zero), so the quadrature's error there falls as the window widens, while the error of the
+/// window's own rules grows with it. Measured on `tests/data/near_lip_cases.json` (largest
+/// error of F, relative to the peak): a single node at 1e-7 (the first version) 5e-10; these
+/// rules at 1e-3 2e-13, at 3e-3 1e-13, at 5e-3 6e-14, at 1e-2 3e-14 (but the impulse 1e-13).
+const WINDOW_HALF_WIDTH: f64 = 5e-3;
+/// The rule for what h has besides the pole term over a window, on [-1, 1]: the integral of
+/// the cubic through z = -2, -1, 1, 2, nodes outside the window where the rounding of D is
+/// least (error of order W^5, against W^3 for the trapezoid on the ends).
+const REGULAR_RULE: [(f64, f64); 4] = [
+    (-2.0, -2.0 / 9.0),
+    (-1.0, 11.0 / 9.0),
+    (1.0, 11.0 / 9.0),
+    (2.0, -2.0 / 9.0),
+];
+/// Nodes of a window's rule.
+pub(crate) const WINDOW_NODES: usize = 6;
+#[allow(clippy::excessive_precision)]
+/// The 6-point Gauss-Legendre rule on [-1, 1].
+const WINDOW_GAUSS: [(f64, f64); WINDOW_NODES] = [
+    (
+        -0.932_469_514_203_152_027_812_301_6,
+        0.171_324_492_379_170_345_040_296_1,
+    ),
+    (
+        -0.661_209_386_466_264_513_661_399_6,
+        0.360_761_573_048_138_607_569_833_5,
+    ),
+    (
+        -0.238_619_186_083_196_908_630_501_7,
+        0.467_913_934_572_691_047_389_870_3,
+    ),
+    (
+        0.238_619_186_083_196_908_630_501_7,
+        0.467_913_934_572_691_047_389_870_3,
+    ),
+    (
+        0.661_209_386_466_264_513_661_399_6,
+        0.360_761_573_048_138_607_569_833_5,
+    ),
+    (
+        0.932_469_514_203_152_027_812_301_6,
+        0.171_324_492_379_170_345_040_296_1,
+    ),
+];
+
+/// The arithmetic a window's rule is written in: complex numbers for the rule, their dual
+/// numbers for its derivatives.
+pub(crate) trait WindowNumber:
+    Copy
+    + std::ops::Add<Output = Self>
+    + std::ops::Add<f64, Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Mul<f64, Output = Self>
+    + std::ops::Div<Output = Self>
+{
+    fn ln(self) -> Self;
+}
+
+impl WindowNumber for num_complex::Complex64 {
+    fn ln(self) -> Self {
+        num_complex::Complex64::ln(self)
+    }
+}
 
 /// A zero of D at distance d < `WINDOW_DISTANCE` from the lip: its spike is narrower than
 /// double precision can resolve (D is computed there with a relative error of order
-/// 1e-16 / d), so the integrand is left out of |ln s - ln s*| < w and the spike's exact mass
-/// over that window is added as one node:
+/// 1e-16 / d), so the integrand is left out of |s - s*| < W (s* = |q_k|, W = w s*) and the
+/// window gets a rule of its own, [`WINDOW_NODES`] nodes s_j = s* + W z_j (z_j, g_j
+/// Gauss-Legendre) that integrate the pole term's spike exactly against the polynomial
+/// interpolant of e^{-s tau} through them (a single node carrying the spike's mass, as first
+/// built, left its first moment out: 5e-10 of the peak). With the pole term p(s) = (1/pi) Im[R / (s + q_k)]
+/// (F ~ R / (q - q_k) near q_k = -s* cos d + i eta; eta > 0 on the principal sheet, < 0 beyond)
+/// and beta = (s* + q_k) / W, its Legendre moments are
 ///
 /// ```text
-/// F ~ R / (q - q_k) near q_k = -s* + i eta  (eta > 0 on the principal sheet, < 0 beyond)
-/// -(1/pi) int_window Im[R / (-s - q_k)] ds = -(2/pi) atan(W / |eta|) sign(eta) Re R
+/// mu_n = int_window P_n((s - s*) / W) p(s) ds = -(2/pi) Im[R Q_n(-beta)]
+/// Q_0(z) = (1/2) ln((z + 1) / (z - 1)),  Q_1 = z Q_0 - 1,  (n + 1) Q_{n+1} = (2n + 1) z Q_n - n Q_{n-1}
+/// c_j = g_j sum_{n < 6} (2n + 1) / 2 mu_n P_n(z_j)
 /// ```
 ///
-/// (the odd part, from Im R, cancels over the symmetric window). The spike's tails beyond the
-/// window stay in the quadrature, so the mass must use the zero's own eta, even when it is
-/// below what the contour resolves. What h has besides the pole term over the window is added
-/// by the trapezoid rule on the window's edges (smooth there, on the window's scale).
+/// (Q_n, the Legendre functions of the second kind, by forward recurrence: stable for |z| < 1.)
+/// What h has besides the pole term, smooth on the window's scale, is added by four more nodes
+/// ([`REGULAR_RULE`]) at s* + W (-2, -1, 1, 2): outside the window, where the rounding of D is
+/// least (the Gauss nodes come within 0.24 W of the zero, where h - p cancels 17 times worse). The error is that of interpolating e^{-s tau} at 6 points over 2W, at most
+/// (W tau)^6 / (6! 2^5) of the spike's mass, which the decay e^{-s* tau} bounds by 2e-3 w^6.
+/// The spike's tails beyond the window stay in the quadrature, so the moments use the zero's
+/// own eta, even when it is below what the contour resolves.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Window {
     /// The zero, as u = ln q on its sheet.
     pub u: num_complex::Complex64,
-    /// Half-width of the window in x = ln s (its centre is ln |q| = Re u).
-    pub half_width: f64,
-    /// The node that carries the window's mass.
-    pub node_s: f64,
-    node_c: f64,
-    zero: num_complex::Complex64,
+    /// s* = |q_k|, the window's centre in s.
+    pub centre_s: f64,
+    /// W, the window's half-width in s.
+    pub half_s: f64,
+    /// The pole term's rule: the nodes s_j (ascending) and their c_j.
+    pub nodes: [(f64, f64); WINDOW_NODES],
     residue: num_complex::Complex64,
+    /// s* + q_k, whose sign of Im picks the branch of the window's logarithms.
+    pub offset: num_complex::Complex64,
+    /// q_k, from its distance to the lip (no cancellation in s* + q_k).
+    zero: num_complex::Complex64,
+}
+
+/// The pole term's Legendre sums of a window: node j's share is (1/pi) Im of the j-th, for a
+/// zero q_k with residue R, `offset` = s* + q_k and half-width `half_s` (see [`Window`]).
+pub(crate) fn window_pole_sums<T: WindowNumber>(
+    residue: T,
+    offset: T,
+    half_s: f64,
+) -> [T; WINDOW_NODES] {
+    let z = offset * (-1.0 / half_s);
+    let mut second_kind = [z; WINDOW_NODES];
+    second_kind[0] = ((z + 1.0) / (z + -1.0)).ln() * 0.5;
+    second_kind[1] = z * second_kind[0] + -1.0;
+    for n in 1..WINDOW_NODES - 1 {
+        second_kind[n + 1] = (z * second_kind[n] * (2 * n + 1) as f64
+            - second_kind[n - 1] * n as f64)
+            * (1.0 / (n + 1) as f64);
+    }
+    WINDOW_GAUSS.map(|(node, weight)| {
+        let (mut previous, mut legendre) = (0.0, 1.0);
+        let mut sum = second_kind[0] * weight * -1.0;
+        for (n, q) in second_kind.iter().enumerate().skip(1) {
+            (previous, legendre) = (
+                legendre,
+                ((2 * n - 1) as f64 * node * legendre - (n - 1) as f64 * previous) / n as f64,
+            );
+            sum = sum + *q * (-((2 * n + 1) as f64) * legendre * weight);
+        }
+        residue * sum
+    })
 }
 
 impl Window {
-    /// The window of the zero at u = ln q_k, with the residue R of M/D there (in q).
-    pub fn new(u: num_complex::Complex64, residue: num_complex::Complex64) -> Self {
-        let s_star = u.re.exp();
-        let eta = s_star * (std::f64::consts::PI - u.im).sin();
-        let half_width = WINDOW_HALF_WIDTH.max(10.0 * (std::f64::consts::PI - u.im).abs());
-        let half_s = s_star * half_width;
-        let mass = -(2.0 / std::f64::consts::PI)
-            * (half_s / eta.abs()).atan()
-            * if eta > 0.0 { 1.0 } else { -1.0 }
-            * residue.re;
+    /// The window of the zero at u = ln q_k, with the residue R of M/D there (in q), where the
+    /// nearest other feature of the integrand (another zero near the lip, a split) is `room`
+    /// away in ln s: the window and its outer nodes stay within half of that, h - p being
+    /// smooth only between features (but never narrower than ten times the zero's distance
+    /// from the lip, or 1e-7).
+    pub fn new(u: num_complex::Complex64, residue: num_complex::Complex64, room: f64) -> Self {
+        let centre_s = u.re.exp();
+        let distance = std::f64::consts::PI - u.im;
+        // A zero on the lip itself (within rounding) is no pole, like one beyond it: its
+        // spike's mass must then come from the far side, as the logarithm's branch decides.
+        let eta = if distance == 0.0 {
+            -1e-300 * centre_s
+        } else {
+            centre_s * distance.sin()
+        };
+        let half_width = WINDOW_HALF_WIDTH
+            .min(0.25 * room)
+            .max(1e-7)
+            .max(10.0 * distance.abs());
+        let half_s = centre_s * half_width;
+        // s* + q_k = s* (1 - cos d) + i eta.
+        let offset =
+            num_complex::Complex64::new(2.0 * centre_s * (0.5 * distance).sin().powi(2), eta);
+        let sums = window_pole_sums(residue, offset, half_s);
+        let mut nodes = [(0.0, 0.0); WINDOW_NODES];
+        for ((node, (z, _)), sum) in nodes.iter_mut().zip(WINDOW_GAUSS).zip(sums) {
+            *node = (centre_s + half_s * z, sum.im / std::f64::consts::PI);
+        }
         Self {
             u,
-            half_width,
-            node_s: s_star,
-            node_c: mass,
-            zero: num_complex::Complex64::new(-s_star * (std::f64::consts::PI - u.im).cos(), eta),
+            centre_s,
+            half_s,
+            nodes,
             residue,
+            offset,
+            zero: offset - centre_s,
         }
     }
 
@@ -211,11 +337,46 @@ impl Window {
         self.u.re
     }
 
-    /// The pole term's share of h at x = ln s: -(1/pi) Im[R / (-s - q_k)] s.
-    fn pole_part(&self, x: f64) -> f64 {
-        let s = x.exp();
-        let term = self.residue / (num_complex::Complex64::new(-s, 0.0) - self.zero);
-        -term.im * s / std::f64::consts::PI
+    /// The window's ends in x = ln s.
+    pub fn ends(&self) -> (f64, f64) {
+        let relative = self.half_s / self.centre_s;
+        (
+            self.u.re + (-relative).ln_1p(),
+            self.u.re + relative.ln_1p(),
+        )
+    }
+
+    /// Half-width in x, for the grading of the panels beside the window.
+    fn half_width(&self) -> f64 {
+        self.half_s / self.centre_s
+    }
+
+    /// The pole term's share of the density in s: (1/pi) Im[R / (s + q_k)].
+    fn pole_density(&self, s: f64) -> f64 {
+        (self.residue / (self.zero + s)).im / std::f64::consts::PI
+    }
+
+    /// The nodes of the regular part's rule: s* + W (-2, -1, 1, 2), all outside the window.
+    pub fn regular_nodes(&self) -> [f64; 4] {
+        REGULAR_RULE.map(|(z, _)| self.centre_s + z * self.half_s)
+    }
+
+    /// The regular part's rule: (s, W g (h - p)(s)), h the density in s.
+    fn regular_part(&self, transform: &Transform) -> [(f64, f64); 4] {
+        let nodes = self.regular_nodes();
+        std::array::from_fn(|j| {
+            let s = nodes[j];
+            let h = transform.cut_density_log(s.ln()) / s;
+            (
+                s,
+                self.half_s * self.regular_weight(j) * (h - self.pole_density(s)),
+            )
+        })
+    }
+
+    /// The weight of the regular part's node j, per unit of W.
+    pub fn regular_weight(&self, j: usize) -> f64 {
+        REGULAR_RULE[j].1
     }
 }
 
@@ -231,11 +392,8 @@ pub(crate) fn cut_rule(
     splits: &[f64],
     windows: &[Window],
 ) -> Result<CutRule, SolveError> {
-    let outside_windows = |x: f64| {
-        !windows
-            .iter()
-            .any(|w| (x - w.centre()).abs() < w.half_width)
-    };
+    let ends: Vec<(f64, f64)> = windows.iter().map(Window::ends).collect();
+    let outside_windows = |x: f64| !ends.iter().any(|&(lo, hi)| x > lo && x < hi);
     let h = |x: f64| {
         if outside_windows(x) {
             transform.cut_density_log(x)
@@ -254,7 +412,10 @@ pub(crate) fn cut_rule(
         }
     };
     let mut features = features.to_vec();
-    features.extend(windows.iter().map(|w| (w.centre(), w.half_width)));
+    features.extend(windows.iter().map(|w| (w.centre(), w.half_width())));
+    let mut splits = splits.to_vec();
+    splits.extend(ends.iter().flat_map(|&(lo, hi)| [lo, hi]));
+    let splits = &splits[..];
     let features = &features[..];
     let g = transform.gamma;
     let tolerance = 1e-13 * scale;
@@ -399,14 +560,10 @@ pub(crate) fn cut_rule(
     nodes.truncate(nodes.len() - high);
     nodes.drain(..low);
     for w in windows {
-        // The rest of h over the window, by the trapezoid on its edges.
-        let regular = w.half_width
-            * [w.centre() - w.half_width, w.centre() + w.half_width]
-                .iter()
-                .map(|&x| transform.cut_density_log(x) - w.pole_part(x))
-                .sum::<f64>();
-        let at = nodes.partition_point(|n| n.0 < w.node_s);
-        nodes.insert(at, (w.node_s, w.node_c + regular));
+        for (s, c) in w.nodes.iter().chain(&w.regular_part(transform)) {
+            let at = nodes.partition_point(|n| n.0 < *s);
+            nodes.insert(at, (*s, *c));
+        }
     }
     if nodes.iter().any(|(s, c)| !s.is_finite() || !c.is_finite()) {
         return Err(SolveError::NonFinite("branch-cut integrand"));

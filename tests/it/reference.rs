@@ -1,13 +1,44 @@
 //! The solver against the 30-digit reference answers of `tests/data/impact_cases.json`
-//! (a copy of `shared/reference/impact_cases.json`).
+//! (a copy of `shared/reference/impact_cases.json`) and of `tests/data/near_lip_cases.json`
+//! (poles beside the lip of the cut, from `examples/near_lip_cases.rs` and
+//! `scripts/near-lip-reference.py`).
 
 use crate::common::validator;
 use crate::common::{cases, relative_to};
 use head_impact::contract::ImpactRequest;
+use serde_json::Value;
 
 #[test]
 fn reference_cases_match_to_1e_10() {
-    for case in cases() {
+    check_cases(&cases(), 1e-10);
+}
+
+/// Issue 13: unequal pairs at gamma 0.95..0.999 with a pole within 1e-6 rad of the lip, four per
+/// decade of that distance from 1e-12 rad, where the cut rule uses its near-lip windows. Before
+/// the windows had rules of their own, these were off by up to 5e-10 of the peak.
+#[test]
+fn near_lip_cases_match_to_1e_13() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/near_lip_cases.json"
+    ))
+    .expect("near-lip reference file");
+    let data: Value = serde_json::from_str(&text).expect("near-lip JSON");
+    let cases = data["cases"].as_array().expect("cases");
+    assert_eq!(cases.len(), 24);
+    for case in cases {
+        let lip = case["lip_distance"].as_f64().unwrap();
+        assert!(lip < 1e-6, "{}: {lip}", case["name"]);
+        let gamma = case["request"]["contact"]["gamma"].as_f64().unwrap();
+        assert!((0.95..0.999).contains(&gamma));
+    }
+    check_cases(cases, 1e-13);
+}
+
+/// Each case's peak, time of peak, contact duration and impulse within `bound` relative, its
+/// forces within `bound` of the peak, and (where given) its derived quantities within 1e-12.
+fn check_cases(cases: &[Value], bound: f64) {
+    for case in cases {
         let name = case["name"].as_str().unwrap();
         let request = ImpactRequest::validate(&case["request"], validator()).expect("valid");
         let answer =
@@ -27,12 +58,15 @@ fn reference_cases_match_to_1e_10() {
             let err = relative_to(got, want);
             println!("{name} {key}: got {got:e} want {want:e} rel {err:.2e}");
             assert!(
-                err < 1e-10,
+                err < bound,
                 "{name} {key}: got {got} want {want} (relative error {err:e})"
             );
         }
         let derived = serde_json::to_value(answer.derived).unwrap();
-        for body in ["head", "impactor"] {
+        for body in ["head", "impactor"]
+            .iter()
+            .filter(|_| expect.get("derived").is_some())
+        {
             for (key, want) in expect["derived"][body].as_object().unwrap() {
                 let got = derived[body][key].as_f64().unwrap();
                 let want = want.as_f64().unwrap();
@@ -42,11 +76,12 @@ fn reference_cases_match_to_1e_10() {
                 );
             }
         }
-        let tau_sigma = expect["derived"]["tau_sigma"].as_f64().unwrap();
-        assert!(
-            relative_to(answer.derived.tau_sigma, tau_sigma) < 1e-12,
-            "{name} tau_sigma"
-        );
+        if let Some(tau_sigma) = expect["derived"]["tau_sigma"].as_f64() {
+            assert!(
+                relative_to(answer.derived.tau_sigma, tau_sigma) < 1e-12,
+                "{name} tau_sigma"
+            );
+        }
         let solution = head_impact::solver::Solution::new(request.scenario()).unwrap();
         for point in expect["force_at"].as_array().unwrap() {
             let t = point["t"].as_f64().unwrap();
@@ -54,7 +89,7 @@ fn reference_cases_match_to_1e_10() {
             let got = solution.model_force(t);
             let err = (got - want).abs() / answer.peak_force;
             println!("{name} F({t:e}) = {got} want {want} err/peak {err:.2e}");
-            assert!(err < 1e-10, "{name} force at {t}: got {got} want {want}");
+            assert!(err < bound, "{name} force at {t}: got {got} want {want}");
         }
     }
 }
