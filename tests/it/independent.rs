@@ -367,6 +367,14 @@ proptest! {
     fn solver_agrees_with_fixed_talbot(scenario in any_scenario()) {
         check_against_talbot(&scenario)?;
     }
+
+    /// Issue 13's near-lip regime: gamma 0.95..0.999, where about half the scenarios have a
+    /// pole within 1e-6 rad of the lip and the cut rule's windows are used (the 30-digit
+    /// check of that regime is `reference::near_lip_cases_match_to_1e_13`).
+    #[test]
+    fn solver_agrees_with_fixed_talbot_near_the_lip(scenario in scenario_in(0.95..0.999, 1e-9, 1.0)) {
+        check_against_talbot(&scenario)?;
+    }
 }
 
 fn check_against_talbot(scenario: &Scenario) -> Result<(), TestCaseError> {
