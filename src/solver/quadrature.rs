@@ -147,19 +147,19 @@ fn panel(h: &Integrand<'_>, lo: f64, hi: f64) -> Panel {
 pub(crate) struct CutRule {
     pub s: Vec<f64>,
     pub c: Vec<f64>,
-    /// The windows whose spikes are single nodes of the rule (at their `node_s`): their
-    /// coefficients are not w h(s), which the derivatives must know.
+    /// The windows, whose nodes' coefficients are not w h(s), which the derivatives must know.
     pub windows: Vec<Window>,
 }
 
 /// Zeros closer than this to the lip (in u = ln q) are handled by a [`Window`].
 pub(crate) const WINDOW_DISTANCE: f64 = 1e-6;
-/// Half-width of the window around such a zero, relative to |q_k| (at least 5000 times the
-/// zero's distance from the lip, so the spike's core is inside). Outside the window D is
+/// Half-width of the window around such a zero, relative to |q_k| (5000 times the largest
+/// distance from the lip that gets a window, so the spike's core is inside; narrower where
+/// another feature is near, see [`Window::new`]). Outside the window D is
 /// evaluated in double precision with a relative error of order 1e-16 / (distance from the
 /// zero), so the quadrature's error there falls as the window widens, while the error of the
 /// window's own rules grows with it. Measured on `tests/data/near_lip_cases.json` (largest
-/// error of F, relative to the peak): a single node at 1e-7 (the first version) 5e-10; these
+/// error of F, relative to the peak): a single node 1e-7 wide (the first version) 5e-10; these
 /// rules at 1e-3 2e-13, at 3e-3 1e-13, at 5e-3 6e-14, at 1e-2 3e-14 (but the impulse 1e-13).
 const WINDOW_HALF_WIDTH: f64 = 5e-3;
 /// The rule for what h has besides the pole term over a window, on [-1, 1]: the integral of
@@ -227,22 +227,25 @@ impl WindowNumber for num_complex::Complex64 {
 /// 1e-16 / d), so the integrand is left out of |s - s*| < W (s* = |q_k|, W = w s*) and the
 /// window gets a rule of its own, [`WINDOW_NODES`] nodes s_j = s* + W z_j (z_j, g_j
 /// Gauss-Legendre) that integrate the pole term's spike exactly against the polynomial
-/// interpolant of e^{-s tau} through them (a single node carrying the spike's mass, as first
-/// built, left its first moment out: 5e-10 of the peak). With the pole term p(s) = (1/pi) Im[R / (s + q_k)]
-/// (F ~ R / (q - q_k) near q_k = -s* cos d + i eta; eta > 0 on the principal sheet, < 0 beyond)
+/// interpolant of e^{-s tau} through them. (A single node carrying the spike's mass, as first
+/// built, leaves the first moment out, so it had to stay narrow, where the rounding beside it
+/// left 5e-10 of the peak.) With the pole term p(s) = (1/pi) Im[R / (s + q_k)] (F ~
+/// R / (q - q_k) near q_k = -s* cos d + i eta; eta > 0 on the principal sheet, < 0 beyond)
 /// and beta = (s* + q_k) / W, its Legendre moments are
 ///
 /// ```text
 /// mu_n = int_window P_n((s - s*) / W) p(s) ds = -(2/pi) Im[R Q_n(-beta)]
-/// Q_0(z) = (1/2) ln((z + 1) / (z - 1)),  Q_1 = z Q_0 - 1,  (n + 1) Q_{n+1} = (2n + 1) z Q_n - n Q_{n-1}
+/// Q_0(z) = (1/2) ln((z + 1) / (z - 1)),  Q_1 = z Q_0 - 1,
+/// (n + 1) Q_{n+1} = (2n + 1) z Q_n - n Q_{n-1}
 /// c_j = g_j sum_{n < 6} (2n + 1) / 2 mu_n P_n(z_j)
 /// ```
 ///
 /// (Q_n, the Legendre functions of the second kind, by forward recurrence: stable for |z| < 1.)
 /// What h has besides the pole term, smooth on the window's scale, is added by four more nodes
 /// ([`REGULAR_RULE`]) at s* + W (-2, -1, 1, 2): outside the window, where the rounding of D is
-/// least (the Gauss nodes come within 0.24 W of the zero, where h - p cancels 17 times worse). The error is that of interpolating e^{-s tau} at 6 points over 2W, at most
-/// (W tau)^6 / (6! 2^5) of the spike's mass, which the decay e^{-s* tau} bounds by 2e-3 w^6.
+/// least (the Gauss nodes come within 0.24 W of the zero, where h - p cancels 17 times worse).
+/// The pole term's error is that of interpolating e^{-s tau} at 6 points over 2W, at most
+/// (W tau)^6 / (6! 2^5) of the spike's mass, which the decay e^{-s* tau} bounds by 5e-3 w^6.
 /// The spike's tails beyond the window stay in the quadrature, so the moments use the zero's
 /// own eta, even when it is below what the contour resolves.
 #[derive(Debug, Clone, Copy)]
