@@ -497,10 +497,9 @@ impl Coefficients {
             .zip(sums)
             .map(|(&(s, _), sum)| (s, sum.d.map(|d| d.im / PI)))
             .collect();
-        for (j, s) in window.regular_nodes().into_iter().enumerate() {
+        for (s, weight) in window.regular_nodes() {
             let h = self.cut_density(s.ln());
             let pole = residue / (q + s);
-            let weight = window.half_s * window.regular_weight(j);
             let mut row = [0.0; THETA];
             for (k, o) in row.iter_mut().enumerate() {
                 *o = weight * (h.d[k].re / s - pole.d[k].im / PI);
@@ -690,7 +689,8 @@ impl Solution {
             .collect();
         for window in &self.cut.windows {
             for (node, row) in coefficients.window_derivative(window) {
-                if let Some(j) = self.cut.s.iter().position(|&s| s == node) {
+                // The rule's nodes are ascending.
+                if let Ok(j) = self.cut.s.binary_search_by(|s| s.total_cmp(&node)) {
                     cut[j] = row;
                 }
             }

@@ -340,19 +340,22 @@ impl Solution {
             features.push((-t.c.ln() / t.gamma, beyond));
         }
         let splits = [t.b1.ln(), t.b2.ln()];
-        // Every place in ln s where the integrand has structure, for the windows' room.
-        let landmarks: Vec<f64> = zeros
-            .on_cut
+        let lip_distance = |u: &Complex64| (PI - u.im).abs();
+        let (close, far): (Vec<Complex64>, Vec<Complex64>) = zeros
+            .near_lip
             .iter()
-            .chain(&zeros.near_lip)
-            .map(|u| u.re)
-            .chain(features.iter().map(|f| f.0))
-            .chain(splits)
-            .collect();
+            .partition(|u| lip_distance(u) < quadrature::WINDOW_DISTANCE);
+        features.extend(far.iter().map(|u| (u.re, lip_distance(u))));
+        // The distance in ln s to the nearest other place where the integrand has structure.
         let room = |u: Complex64| {
-            landmarks
+            zeros
+                .on_cut
                 .iter()
-                .map(|&x| (x - u.re).abs())
+                .chain(&zeros.near_lip)
+                .map(|z| z.re)
+                .chain(features.iter().map(|f| f.0))
+                .chain(splits)
+                .map(|x| (x - u.re).abs())
                 .filter(|&gap| gap > 0.0)
                 .fold(f64::INFINITY, f64::min)
         };
@@ -370,13 +373,8 @@ impl Solution {
             }
             windows.push(quadrature::Window::new(u, residue, room(u)));
         }
-        for &u in &zeros.near_lip {
-            let distance = (PI - u.im).abs();
-            if distance < quadrature::WINDOW_DISTANCE {
-                windows.push(quadrature::Window::new(u, residue_at(u), room(u)));
-            } else {
-                features.push((u.re, distance));
-            }
+        for &u in &close {
+            windows.push(quadrature::Window::new(u, residue_at(u), room(u)));
         }
         let scale: f64 = terms.iter().map(|term| 2.0 * term.residue.norm()).sum();
         let cut = quadrature::cut_rule(t, scale, &features, &splits, &windows)?;

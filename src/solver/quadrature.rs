@@ -159,8 +159,10 @@ pub(crate) const WINDOW_DISTANCE: f64 = 1e-6;
 /// evaluated in double precision with a relative error of order 1e-16 / (distance from the
 /// zero), so the quadrature's error there falls as the window widens, while the error of the
 /// window's own rules grows with it. Measured on `tests/data/near_lip_cases.json` (largest
-/// error of F, relative to the peak): a single node 1e-7 wide (the first version) 5e-10; these
-/// rules at 1e-3 2e-13, at 3e-3 1e-13, at 5e-3 6e-14, at 1e-2 3e-14 (but the impulse 1e-13).
+/// error of F, relative to the peak): a single node 1e-7 wide (the first version) 5e-10; the
+/// Gauss rule with the trapezoid on the ends for the rest, at 1e-3 3e-13 (at 1e-2 2e-11); with
+/// [`REGULAR_RULE`] instead, at 3e-3 1e-13, at 5e-3 6e-14, at 1e-2 6e-14 (but the impulse
+/// 1e-13).
 const WINDOW_HALF_WIDTH: f64 = 5e-3;
 /// The rule for what h has besides the pole term over a window, on [-1, 1]: the integral of
 /// the cubic through z = -2, -1, 1, 2, nodes outside the window where the rounding of D is
@@ -172,7 +174,7 @@ const REGULAR_RULE: [(f64, f64); 4] = [
     (2.0, -2.0 / 9.0),
 ];
 /// Nodes of a window's rule.
-pub(crate) const WINDOW_NODES: usize = 6;
+const WINDOW_NODES: usize = 6;
 #[allow(clippy::excessive_precision)]
 /// The 6-point Gauss-Legendre rule on [-1, 1].
 const WINDOW_GAUSS: [(f64, f64); WINDOW_NODES] = [
@@ -259,10 +261,9 @@ pub(crate) struct Window {
     /// The pole term's rule: the nodes s_j (ascending) and their c_j.
     pub nodes: [(f64, f64); WINDOW_NODES],
     residue: num_complex::Complex64,
-    /// s* + q_k, whose sign of Im picks the branch of the window's logarithms.
+    /// s* + q_k, from the zero's distance to the lip (no cancellation); the sign of its Im
+    /// picks the branch of the window's logarithms.
     pub offset: num_complex::Complex64,
-    /// q_k, from its distance to the lip (no cancellation in s* + q_k).
-    zero: num_complex::Complex64,
 }
 
 /// The pole term's Legendre sums of a window: node j's share is (1/pi) Im of the j-th, for a
@@ -331,7 +332,6 @@ impl Window {
             nodes,
             residue,
             offset,
-            zero: offset - centre_s,
         }
     }
 
@@ -356,30 +356,22 @@ impl Window {
 
     /// The pole term's share of the density in s: (1/pi) Im[R / (s + q_k)].
     fn pole_density(&self, s: f64) -> f64 {
-        (self.residue / (self.zero + s)).im / std::f64::consts::PI
+        let zero = self.offset - self.centre_s;
+        (self.residue / (zero + s)).im / std::f64::consts::PI
     }
 
-    /// The nodes of the regular part's rule: s* + W (-2, -1, 1, 2), all outside the window.
-    pub fn regular_nodes(&self) -> [f64; 4] {
-        REGULAR_RULE.map(|(z, _)| self.centre_s + z * self.half_s)
+    /// The regular part's rule: its nodes s* + W (-2, -1, 1, 2), all outside the window, each
+    /// with its weight (in s).
+    pub fn regular_nodes(&self) -> [(f64, f64); 4] {
+        REGULAR_RULE.map(|(z, weight)| (self.centre_s + z * self.half_s, weight * self.half_s))
     }
 
-    /// The regular part's rule: (s, W g (h - p)(s)), h the density in s.
+    /// The regular part's nodes with their c: weight (h - p)(s), h the density in s.
     fn regular_part(&self, transform: &Transform) -> [(f64, f64); 4] {
-        let nodes = self.regular_nodes();
-        std::array::from_fn(|j| {
-            let s = nodes[j];
+        self.regular_nodes().map(|(s, weight)| {
             let h = transform.cut_density_log(s.ln()) / s;
-            (
-                s,
-                self.half_s * self.regular_weight(j) * (h - self.pole_density(s)),
-            )
+            (s, weight * (h - self.pole_density(s)))
         })
-    }
-
-    /// The weight of the regular part's node j, per unit of W.
-    pub fn regular_weight(&self, j: usize) -> f64 {
-        REGULAR_RULE[j].1
     }
 }
 
