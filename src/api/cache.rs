@@ -157,10 +157,11 @@ pub const REMEMBERED_BODY_BYTES: usize = 16 * 1024;
 const ENTRY_BOOKKEEPING_BYTES: usize = 512;
 
 /// What one entry costs the process, not just the bytes it holds: the body and the typed
-/// answer (or the refusal text) and the key, times 3/2 for the heap the allocator cannot give back while entries are
-/// evicted and replaced, plus bookkeeping. Measured with `scripts/soak.sh`: under eviction glibc's resident set settled at about 1.45 x the
-/// bytes held (jemalloc and mimalloc did no better), so weighing by length alone let the
-/// process grow to 1.5 x `cache.max_bytes`.
+/// answer (or the refusal text) and the key, times 2 for the heap the allocator cannot give
+/// back while entries are evicted and replaced, plus bookkeeping. Measured with
+/// `scripts/soak.sh` (docs/hardening.md): under eviction the resident set beyond what the same
+/// load needs without a cache came to 1.8 x the bytes held (glibc; jemalloc and mimalloc did no
+/// better), so weighing by length alone let the process grow to nearly twice `cache.max_bytes`.
 fn weight(key: &ImpactCase, value: &Answer) -> u32 {
     let key_bytes = std::mem::size_of::<ImpactCase>()
         + match key.output() {
@@ -179,7 +180,7 @@ fn weight(key: &ImpactCase, value: &Answer) -> u32 {
         Answer::Refused(text) => text.len(),
     };
     let held = key_bytes + value_bytes;
-    u32::try_from(held + held / 2 + ENTRY_BOOKKEEPING_BYTES).unwrap_or(u32::MAX)
+    u32::try_from(2 * held + ENTRY_BOOKKEEPING_BYTES).unwrap_or(u32::MAX)
 }
 
 impl ResponseCache {
