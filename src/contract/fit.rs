@@ -191,8 +191,11 @@ pub struct FittedParameter {
     /// for gamma and radius / R_min) and mapped back; null where singular.
     #[schema(example = json!([4.98e9, 5.02e9]))]
     pub interval_95: Option<[f64; 2]>,
-    /// Whether the data determine it (no unit): false where the covariance is singular in it
-    /// or the interval spans more than a factor 10 either way in the reparametrized space.
+    /// Whether the data determine it (no unit): false where the covariance is singular in it,
+    /// where the interval spans more than a factor 10 either way in the reparametrized space,
+    /// or where re-fitting the other fields with this one held at an end of the interval
+    /// raises the cost by less than 0.70 of what the interval assumes (the interval would be
+    /// too narrow).
     #[schema(example = true)]
     pub identifiable: bool,
 }

@@ -34,8 +34,12 @@
 //! else sum r_i^2 / (n - p). standard_error = |dtheta/du| sqrt(C_u,ii) (the delta method);
 //! interval_95 = the map back of u +- t_{0.975, n-p} sqrt(C_u,ii); the correlation is C_u's.
 //! A parameter is identifiable when J_u (columns scaled to unit length) has no singular value
-//! below 1e-9 of the largest with a component of that parameter above 0.1, and the interval's
-//! half-width in u is below ln 10 (within a factor 10 either way).
+//! below 1e-9 of the largest with a component of that parameter above 0.1, the interval's
+//! half-width in u is below ln 10 (within a factor 10 either way), and the profile of the
+//! cost confirms the interval: with the parameter held at either end of it and the other
+//! fitted fields re-fitted (at most [`PROFILE_EVALUATIONS`] evaluations each), the cost rises
+//! by at least 0.70 of the t^2 s^2 / 2 the interval assumes, the rise of a 90 % interval
+//! ([`profile_confirms`]). These re-fits come on top of [`MAX_EVALUATIONS`].
 
 use super::impact::impact;
 use crate::contract::answer::ImpactResponse;
@@ -205,7 +209,10 @@ struct Search<'a> {
     case: &'a FitCase,
     map: Map,
     weights: Vec<f64>,
-    /// Evaluations so far, against [`MAX_EVALUATIONS`].
+    /// Evaluations allowed: [`MAX_EVALUATIONS`] for a fit, [`PROFILE_EVALUATIONS`] for one
+    /// end of a profile.
+    budget: usize,
+    /// Evaluations so far, against `budget`.
     evaluations: std::cell::Cell<usize>,
 }
 
@@ -220,7 +227,7 @@ struct Evaluation {
 
 impl Search<'_> {
     fn exhausted(&self) -> bool {
-        self.evaluations.get() >= MAX_EVALUATIONS
+        self.evaluations.get() >= self.budget
     }
 
     fn scenario(&self, v: &Values) -> Option<Scenario> {
@@ -542,6 +549,7 @@ pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
         case,
         map,
         weights,
+        budget: MAX_EVALUATIONS,
         evaluations: std::cell::Cell::new(0),
     };
     let mut best = refine_from(&problem, starts(case, &problem.map), REFINED_STARTS);
@@ -704,12 +712,24 @@ fn from_u(f: FitField, u: f64, r_max: f64) -> f64 {
     }
 }
 
-/// Whether the quadratic model of the cost holds over the interval of field `i`: at both ends
-/// of it along C's column i (the linearized profile path, offset `reach` in u_i), the model
-/// predicts a rise of `rise`; the solver's cost must rise by half to twice that. Where the
-/// valley of the cost is curved on the interval's scale (strongly correlated parameters under
-/// noise), the linearized interval is not to be trusted and the field is not identifiable.
-fn linear_enough(
+/// Evaluations one end of a profile may take: a re-fit of the other fields from the
+/// linearized path, which starts near its minimum.
+const PROFILE_EVALUATIONS: usize = 30;
+
+/// The profile's rise at a Wald end, over the rise the interval assumes, below which the
+/// interval is too narrow to be reported: a cost rise of 0.70 of the 95 % level is the chi-square
+/// level of a 90 % interval, ((1.645 / 1.960)^2), so an accepted interval is at worst a 90 % one
+/// at each end.
+const PROFILE_RISE_FLOOR: f64 = 0.70;
+
+/// Whether the profile of the cost confirms the interval of field `i`. At each end of it
+/// (u_i offset by `reach`) the other fitted fields are re-fitted with field `i` held there,
+/// from the linearized profile path (C's column i); the cost must rise by at least
+/// [`PROFILE_RISE_FLOOR`] of `rise`, the rise the interval assumes. Where the valley of the
+/// cost bends or flattens on the interval's scale (strongly correlated parameters under noise,
+/// another field at its bound), the re-fit finds a lower cost than the quadratic model
+/// predicts, the interval would be too narrow, and the field is not identifiable.
+fn profile_confirms(
     problem: &Search<'_>,
     at: &Evaluation,
     i: usize,
@@ -719,20 +739,56 @@ fn linear_enough(
 ) -> bool {
     let fit = &problem.map.fit;
     let r_max = problem.map.r_max;
+    let held = fit[i];
+    let others: Vec<FitField> = fit.iter().copied().filter(|&g| g != held).collect();
     [-1.0, 1.0].iter().all(|sign| {
-        let mut values = at.values;
+        let mut fixed = at.values;
+        fixed.set(
+            held,
+            from_u(
+                held,
+                to_u(held, at.values.get(held), r_max) + sign * reach,
+                r_max,
+            ),
+        );
+        let mut path = fixed;
         for (j, &g) in fit.iter().enumerate() {
-            let shift = sign * reach * c[(j, i)] / c[(i, i)];
-            values.set(
-                g,
-                from_u(g, to_u(g, at.values.get(g), r_max) + shift, r_max),
-            );
+            if g != held {
+                let shift = sign * reach * c[(j, i)] / c[(i, i)];
+                path.set(
+                    g,
+                    from_u(g, to_u(g, at.values.get(g), r_max) + shift, r_max),
+                );
+            }
         }
-        match problem.evaluate(values) {
-            Some(e) => (0.5..=2.0).contains(&((e.cost - at.cost) / rise)),
-            // Beyond a bound of the contract (e0 > e_inf): not judged here.
-            None => true,
+        let profile = Search {
+            case: problem.case,
+            map: Map {
+                fit: others.clone(),
+                fixed,
+                r_max,
+            },
+            weights: problem.weights.clone(),
+            budget: PROFILE_EVALUATIONS,
+            evaluations: std::cell::Cell::new(0),
+        };
+        if others.is_empty() {
+            return profile
+                .evaluate(fixed)
+                .is_some_and(|e| e.cost - at.cost >= PROFILE_RISE_FLOOR * rise);
         }
+        // The path can leave the contract's domain (e0 > e_inf, a logistic field at 0 or 1):
+        // then the re-fit starts from the end point's other fields.
+        let start = [path, fixed]
+            .into_iter()
+            .map(|v| profile.map.coordinates(&v))
+            .find(|z| z.iter().all(|x| x.is_finite()));
+        let Some(start) = start else {
+            return false;
+        };
+        refine(&profile, start).is_some_and(|r| {
+            r.converged && r.evaluation.cost - at.cost >= PROFILE_RISE_FLOOR * rise
+        })
     })
 }
 
@@ -830,7 +886,7 @@ fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty {
         if low.is_finite() && high.is_finite() {
             out.interval[i] = Some([low.min(high), low.max(high)]);
             out.identifiable[i] = t * se_u < std::f64::consts::LN_10
-                && linear_enough(problem, at, i, t * se_u, &c, 0.5 * t * t * s2);
+                && profile_confirms(problem, at, i, t * se_u, &c, 0.5 * t * t * s2);
         }
         for j in 0..p {
             let r = c[(i, j)] / (c[(i, i)] * c[(j, j)]).sqrt();

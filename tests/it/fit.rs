@@ -134,10 +134,11 @@ fn noise_free_pulses_are_reproduced_and_identifiable_parameters_recovered() {
         }
     }
     eprintln!("noise-free: {identified} of 80 parameters identifiable, each recovered");
-    // Some of these parameters are identifiable (20 of 80 at sigma 1e-4 of the peak when
-    // written): the test must test something.
+    // Most of these parameters are identifiable (75 of 80 at sigma 1e-4 of the peak with the
+    // profile check, 20 of 80 with the linearity check before it): the test must test
+    // something.
     assert!(
-        identified >= 15,
+        identified >= 60,
         "only {identified} identifiable parameters"
     );
 }
@@ -149,11 +150,18 @@ fn normal(rng: &mut Rng) -> f64 {
     (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
 }
 
+/// Scenarios of the coverage test: more than the 20, because 20 noisy scenarios gave
+/// only 5 identifiable pairs before the profile check, too few for a coverage figure.
+const COVERAGE_SCENARIOS: usize = 100;
+
 #[test]
 fn the_95_percent_intervals_cover_the_truth_under_one_percent_noise() {
     let mut rng = Rng::new(0x00dd_ba11);
     let (mut pairs, mut covered) = (0, 0);
-    for (k, (scenario, time, force, peak)) in scenarios(20, 0xc0ffee).into_iter().enumerate() {
+    for (k, (scenario, time, force, peak)) in scenarios(COVERAGE_SCENARIOS, 0xc0ffee)
+        .into_iter()
+        .enumerate()
+    {
         let sigma = 0.01 * peak;
         let noisy: Vec<f64> = force.iter().map(|f| f + sigma * normal(&mut rng)).collect();
         let answer = fit(&fit_request(&scenario, &time, &noisy, sigma));
@@ -173,10 +181,10 @@ fn the_95_percent_intervals_cover_the_truth_under_one_percent_noise() {
             }
         }
     }
-    // At 1 % noise the four-parameter cost valley is curved on the scale of most linearized
-    // intervals, which the fit then reports as not identifiable; some remain.
+    // At 1 % noise the four-parameter cost valley is often curved or flat on the scale of the
+    // linearized intervals; the profile check then reports the field as not identifiable.
     eprintln!("1 % noise: {covered} of {pairs} identifiable parameters' intervals cover the truth");
-    assert!(pairs >= 5, "only {pairs} identifiable parameters");
+    assert!(pairs >= 40, "only {pairs} identifiable parameters");
     assert!(
         covered as f64 >= 0.85 * pairs as f64,
         "{covered} of {pairs} intervals cover the truth"
