@@ -187,15 +187,16 @@ pub struct FittedParameter {
     /// delta method; null where the covariance is singular in this parameter.
     #[schema(example = 1.2e7)]
     pub standard_error: Option<f64>,
-    /// The 95 % interval `[low, high]` (the field's unit), in the reparametrized space (ln; logit
-    /// for gamma and radius / R_min) and mapped back; null where singular.
+    /// The 95 % interval `[low, high]` (the field's unit). Where `identifiable`: the
+    /// profile-likelihood interval (the field held at each end, the other fitted fields
+    /// re-fitted, the cost risen by t^2 s^2 / 2). Otherwise the covariance interval, from
+    /// (J^T J)^-1 s^2 in the reparametrized space (ln; logit for gamma and radius / R_min)
+    /// and mapped back, not to be trusted; null where the covariance is singular.
     #[schema(example = json!([4.98e9, 5.02e9]))]
     pub interval_95: Option<[f64; 2]>,
     /// Whether the data determine it (no unit): false where the covariance is singular in it,
-    /// where the interval spans more than a factor 10 either way in the reparametrized space,
-    /// or where re-fitting the other fields with this one held at an end of the interval
-    /// raises the cost by less than 0.70 of what the interval assumes (the interval would be
-    /// too narrow).
+    /// where the covariance interval spans more than a factor 10 either way in the
+    /// reparametrized space, or where the profile's ends are not found within that range.
     #[schema(example = true)]
     pub identifiable: bool,
 }

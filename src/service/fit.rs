@@ -32,14 +32,19 @@
 //! At the end point, with u the per-field scale (ln of e0, e_inf, tau_eps; logit of gamma and
 //! of radius / R_min) and J_u = dr/du: C_u = (J_u^T J_u)^-1 s^2, s^2 = 1 when sigma is given,
 //! else sum r_i^2 / (n - p). standard_error = |dtheta/du| sqrt(C_u,ii) (the delta method);
-//! interval_95 = the map back of u +- t_{0.975, n-p} sqrt(C_u,ii); the correlation is C_u's.
-//! A parameter is identifiable when J_u (columns scaled to unit length) has no singular value
-//! below 1e-9 of the largest with a component of that parameter above 0.1, the interval's
-//! half-width in u is below ln 10 (within a factor 10 either way), and the profile of the
-//! cost confirms the interval: with the parameter held at either end of it and the other
-//! fitted fields re-fitted (at most [`PROFILE_EVALUATIONS`] evaluations each), the cost rises
-//! by at least 0.70 of the t^2 s^2 / 2 the interval assumes, the rise of a 90 % interval
-//! ([`profile_confirms`]). These re-fits come on top of [`MAX_EVALUATIONS`].
+//! the correlation is C_u's. The covariance interval u +- t_{0.975, n-p} sqrt(C_u,ii), mapped
+//! back, is where the search for the profile-likelihood interval starts: at each end the field
+//! is held and the other fitted fields re-fitted, until the cost has risen by t^2 s^2 / 2
+//! ([`profile_interval`]; these re-fits come on top of [`MAX_EVALUATIONS`]). Under 1 % noise,
+//! over 100 scenarios, the covariance intervals covered the truth for 77 to 95 % of the
+//! identifiable pairs depending on the test's seeds; the profile ones for 87.5 to 100 %
+//! (docs/fit.md).
+//!
+//! A parameter is identifiable, and its interval is the profile's, when J_u (columns scaled to
+//! unit length) has no singular value below 1e-9 of the largest with a component of that
+//! parameter above 0.1, the covariance interval's half-width in u is below ln 10 (within a
+//! factor 10 either way), and the profile's ends are found, each within ln 10 in u. Otherwise
+//! the covariance interval is given, and `identifiable` is false.
 
 use super::impact::impact;
 use crate::contract::answer::ImpactResponse;
@@ -712,55 +717,41 @@ fn from_u(f: FitField, u: f64, r_max: f64) -> f64 {
     }
 }
 
-/// Evaluations one end of a profile may take: a re-fit of the other fields from the
-/// linearized path, which starts near its minimum.
+/// Evaluations one re-fit of a profile may take: the other fields from a nearby start.
 const PROFILE_EVALUATIONS: usize = 30;
 
-/// The profile's rise at a Wald end, over the rise the interval assumes, below which the
-/// interval is too narrow to be reported: a cost rise of 0.70 of the 95 % level is the chi-square
-/// level of a 90 % interval, ((1.645 / 1.960)^2), so an accepted interval is at worst a 90 % one
-/// at each end.
-const PROFILE_RISE_FLOOR: f64 = 0.70;
+/// Points of the profile tried at one end of an interval at most.
+const PROFILE_POINTS: usize = 5;
 
-/// Whether the profile of the cost confirms the interval of field `i`. At each end of it
-/// (u_i offset by `reach`) the other fitted fields are re-fitted with field `i` held there,
-/// from the linearized profile path (C's column i); the cost must rise by at least
-/// [`PROFILE_RISE_FLOOR`] of `rise`, the rise the interval assumes. Where the valley of the
-/// cost bends or flattens on the interval's scale (strongly correlated parameters under noise,
-/// another field at its bound), the re-fit finds a lower cost than the quadratic model
-/// predicts, the interval would be too narrow, and the field is not identifiable.
-fn profile_confirms(
+/// The end of a profile interval is accepted when the square root of the cost's rise there is
+/// within this fraction of the root of the rise sought (the rise itself within 2 %).
+const PROFILE_TOLERANCE: f64 = 0.01;
+
+/// The profile-likelihood interval of field `i`, as offsets in u below and above the fitted
+/// value: at each end the field is held at u_i + d and the other fitted fields are re-fitted
+/// (from the linearized profile path, C's column i, then from the previous point's end); d is
+/// found by the secant rule on the root of the cost's rise, which is linear in d where the
+/// cost is quadratic, from the covariance interval's `reach` until the rise is `rise`
+/// (t^2 s^2 / 2). `None` where a re-fit fails, finds a lower cost than the fit (the fit is not
+/// the minimum), or the end lies beyond ln 10 in u (the data do not bound the field).
+fn profile_interval(
     problem: &Search<'_>,
     at: &Evaluation,
     i: usize,
     reach: f64,
     c: &DMatrix<f64>,
     rise: f64,
-) -> bool {
+) -> Option<[f64; 2]> {
     let fit = &problem.map.fit;
     let r_max = problem.map.r_max;
     let held = fit[i];
     let others: Vec<FitField> = fit.iter().copied().filter(|&g| g != held).collect();
-    [-1.0, 1.0].iter().all(|sign| {
-        let mut fixed = at.values;
-        fixed.set(
-            held,
-            from_u(
-                held,
-                to_u(held, at.values.get(held), r_max) + sign * reach,
-                r_max,
-            ),
-        );
-        let mut path = fixed;
-        for (j, &g) in fit.iter().enumerate() {
-            if g != held {
-                let shift = sign * reach * c[(j, i)] / c[(i, i)];
-                path.set(
-                    g,
-                    from_u(g, to_u(g, at.values.get(g), r_max) + shift, r_max),
-                );
-            }
-        }
+    let u_held = to_u(held, at.values.get(held), r_max);
+    // The cost's rise with field i held at offset `d`, the re-fit started from `start`, and
+    // the re-fit's end.
+    let profile_at = |d: f64, start: &Values| -> Option<(f64, Values)> {
+        let mut fixed = *start;
+        fixed.set(held, from_u(held, u_held + d, r_max));
         let profile = Search {
             case: problem.case,
             map: Map {
@@ -773,23 +764,61 @@ fn profile_confirms(
             evaluations: std::cell::Cell::new(0),
         };
         if others.is_empty() {
-            return profile
-                .evaluate(fixed)
-                .is_some_and(|e| e.cost - at.cost >= PROFILE_RISE_FLOOR * rise);
+            return profile.evaluate(fixed).map(|e| (e.cost - at.cost, fixed));
         }
-        // The path can leave the contract's domain (e0 > e_inf, a logistic field at 0 or 1):
-        // then the re-fit starts from the end point's other fields.
-        let start = [path, fixed]
+        // A start outside the contract's domain (e0 > e_inf on the path): the fit's own.
+        let mut fallback = at.values;
+        fallback.set(held, fixed.get(held));
+        let z = [fixed, fallback]
             .into_iter()
             .map(|v| profile.map.coordinates(&v))
-            .find(|z| z.iter().all(|x| x.is_finite()));
-        let Some(start) = start else {
-            return false;
-        };
-        refine(&profile, start).is_some_and(|r| {
-            r.converged && r.evaluation.cost - at.cost >= PROFILE_RISE_FLOOR * rise
-        })
-    })
+            .find(|z| z.iter().all(|x| x.is_finite()))?;
+        let refined = refine(&profile, z)?;
+        refined
+            .converged
+            .then_some((refined.evaluation.cost - at.cost, refined.evaluation.values))
+    };
+    let target = rise.sqrt();
+    let mut ends = [0.0; 2];
+    for (end, sign) in ends.iter_mut().zip([-1.0, 1.0]) {
+        let mut path = at.values;
+        for (j, &g) in fit.iter().enumerate() {
+            let shift = sign * reach * c[(j, i)] / c[(i, i)];
+            path.set(
+                g,
+                from_u(g, to_u(g, at.values.get(g), r_max) + shift, r_max),
+            );
+        }
+        // Secant on g(d) = sqrt(rise(d)) - sqrt(rise sought), from g(0) = -sqrt(rise sought).
+        let (mut d_before, mut g_before) = (0.0, -target);
+        let mut d = reach;
+        let mut start = path;
+        let mut found = None;
+        for _ in 0..PROFILE_POINTS {
+            let (r, end_values) = profile_at(sign * d, &start)?;
+            if r < 0.0 {
+                return None;
+            }
+            let g = r.sqrt() - target;
+            if g.abs() <= PROFILE_TOLERANCE * target {
+                found = Some(d);
+                break;
+            }
+            let next = d - g * (d - d_before) / (g - g_before);
+            (d_before, g_before) = (d, g);
+            d = if next.is_finite() && next > 0.0 {
+                next
+            } else {
+                2.0 * d
+            };
+            if d > std::f64::consts::LN_10 {
+                return None;
+            }
+            start = end_values;
+        }
+        *end = sign * found?;
+    }
+    Some(ends)
 }
 
 struct Uncertainty {
@@ -885,8 +914,14 @@ fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty {
         let (low, high) = (back(f, u - t * se_u), back(f, u + t * se_u));
         if low.is_finite() && high.is_finite() {
             out.interval[i] = Some([low.min(high), low.max(high)]);
-            out.identifiable[i] = t * se_u < std::f64::consts::LN_10
-                && profile_confirms(problem, at, i, t * se_u, &c, 0.5 * t * t * s2);
+            let profile = (t * se_u < std::f64::consts::LN_10)
+                .then(|| profile_interval(problem, at, i, t * se_u, &c, 0.5 * t * t * s2))
+                .flatten();
+            if let Some([below, above]) = profile {
+                let (low, high) = (back(f, u + below), back(f, u + above));
+                out.interval[i] = Some([low.min(high), low.max(high)]);
+                out.identifiable[i] = true;
+            }
         }
         for j in 0..p {
             let r = c[(i, j)] / (c[(i, i)] * c[(j, j)]).sqrt();

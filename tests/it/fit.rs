@@ -134,8 +134,8 @@ fn noise_free_pulses_are_reproduced_and_identifiable_parameters_recovered() {
         }
     }
     eprintln!("noise-free: {identified} of 80 parameters identifiable, each recovered");
-    // Most of these parameters are identifiable (75 of 80 at sigma 1e-4 of the peak with the
-    // profile check, 20 of 80 with the linearity check before it): the test must test
+    // Most of these parameters are identifiable (67 of 80 at sigma 1e-4 of the peak with
+    // profile intervals, 20 of 80 with the linearity check before them): the test must test
     // something.
     assert!(
         identified >= 60,
@@ -151,7 +151,7 @@ fn normal(rng: &mut Rng) -> f64 {
 }
 
 /// Scenarios of the coverage test: more than the 20, because 20 noisy scenarios gave
-/// only 5 identifiable pairs before the profile check, too few for a coverage figure.
+/// only 5 identifiable pairs with covariance intervals, too few for a coverage figure.
 const COVERAGE_SCENARIOS: usize = 100;
 
 #[test]
@@ -182,9 +182,10 @@ fn the_95_percent_intervals_cover_the_truth_under_one_percent_noise() {
         }
     }
     // At 1 % noise the four-parameter cost valley is often curved or flat on the scale of the
-    // linearized intervals; the profile check then reports the field as not identifiable.
+    // linearized intervals; where the profile's ends are not found within a factor 10, the
+    // field is not identifiable.
     eprintln!("1 % noise: {covered} of {pairs} identifiable parameters' intervals cover the truth");
-    assert!(pairs >= 40, "only {pairs} identifiable parameters");
+    assert!(pairs >= 80, "only {pairs} identifiable parameters");
     assert!(
         covered as f64 >= 0.85 * pairs as f64,
         "{covered} of {pairs} intervals cover the truth"
