@@ -35,15 +35,17 @@
 //! the correlation is C_u's. The covariance interval u +- t_{0.975, n-p} sqrt(C_u,ii), mapped
 //! back, is where the search for the profile-likelihood interval starts: at each end the field
 //! is held and the other fitted fields re-fitted, until the cost has risen by t^2 s^2 / 2
-//! ([`profile_interval`]; these re-fits come on top of [`MAX_EVALUATIONS`]). Under 1 % noise,
+//! ([`profile_interval`]; these re-fits come on top of [`MAX_EVALUATIONS`], and all of one
+//! fit's together stop where the fit's evaluations reach twice it). Under 1 % noise,
 //! over 100 scenarios, the covariance intervals covered the truth for 77 to 95 % of the
-//! identifiable pairs depending on the test's seeds; the profile ones for 87.5 to 100 %
+//! identifiable pairs depending on the test's seeds; the profile ones for 87 to 100 %
 //! (docs/fit.md).
 //!
 //! A parameter is identifiable, and its interval is the profile's, when J_u (columns scaled to
 //! unit length) has no singular value below 1e-9 of the largest with a component of that
 //! parameter above 0.1, the covariance interval's half-width in u is below ln 10 (within a
-//! factor 10 either way), and the profile's ends are found, each within ln 10 in u. Otherwise
+//! factor 10 either way), and the profile's ends are found, each within ln 10 in u, before the
+//! evaluations run out. Otherwise
 //! the covariance interval is given, and `identifiable` is false.
 
 use super::impact::impact;
@@ -59,8 +61,9 @@ use nalgebra::{DMatrix, DVector};
 
 /// Iterations of one refinement at most.
 const MAX_ITERATIONS: usize = 200;
-/// Evaluations (residuals and Jacobian) of one fit at most, over all its starts: the bound on
-/// a fit's time (each evaluation is one solve and one pass over the measured times).
+/// Evaluations (residuals and Jacobian) of one fit's search at most, over all its starts; its
+/// profile intervals may take as many again. The bound on a fit's time: each evaluation is
+/// one solve and one pass over the measured times.
 pub const MAX_EVALUATIONS: usize = 300;
 /// Largest change of one search coordinate in one step.
 const MAX_STEP: f64 = 2.0;
@@ -752,6 +755,11 @@ fn profile_interval(
     let profile_at = |d: f64, start: &Values| -> Option<(f64, Values)> {
         let mut fixed = *start;
         fixed.set(held, from_u(held, u_held + d, r_max));
+        // Every profile of one fit draws on the fit's own counter, up to twice its budget.
+        let left = (2 * MAX_EVALUATIONS).saturating_sub(problem.evaluations.get());
+        if left == 0 {
+            return None;
+        }
         let profile = Search {
             case: problem.case,
             map: Map {
@@ -760,11 +768,18 @@ fn profile_interval(
                 r_max,
             },
             weights: problem.weights.clone(),
-            budget: PROFILE_EVALUATIONS,
+            budget: PROFILE_EVALUATIONS.min(left),
             evaluations: std::cell::Cell::new(0),
         };
+        let spent = || {
+            problem
+                .evaluations
+                .set(problem.evaluations.get() + profile.evaluations.get())
+        };
         if others.is_empty() {
-            return profile.evaluate(fixed).map(|e| (e.cost - at.cost, fixed));
+            let rise = profile.evaluate(fixed).map(|e| (e.cost - at.cost, fixed));
+            spent();
+            return rise;
         }
         // A start outside the contract's domain (e0 > e_inf on the path): the fit's own.
         let mut fallback = at.values;
@@ -773,7 +788,9 @@ fn profile_interval(
             .into_iter()
             .map(|v| profile.map.coordinates(&v))
             .find(|z| z.iter().all(|x| x.is_finite()))?;
-        let refined = refine(&profile, z)?;
+        let refined = refine(&profile, z);
+        spent();
+        let refined = refined?;
         refined
             .converged
             .then_some((refined.evaluation.cost - at.cost, refined.evaluation.values))

@@ -134,7 +134,7 @@ fn noise_free_pulses_are_reproduced_and_identifiable_parameters_recovered() {
         }
     }
     eprintln!("noise-free: {identified} of 80 parameters identifiable, each recovered");
-    // Most of these parameters are identifiable (67 of 80 at sigma 1e-4 of the peak with
+    // Most of these parameters are identifiable (65 of 80 at sigma 1e-4 of the peak with
     // profile intervals, 20 of 80 with the linearity check before them): the test must test
     // something.
     assert!(
