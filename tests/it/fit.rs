@@ -212,3 +212,73 @@ fn an_omitted_start_is_found_from_the_grid() {
         "worst residual {worst} of peak {peak}"
     );
 }
+
+/// Each end of a profile interval, checked by a second fit through the public route: the
+/// parameter fixed at that end (not fitted) and the others fitted from the first fit's
+/// values. That fit's chi-square must exceed the first one's by t^2 (the 95 % rise), within
+/// the 2 % the profile's search allows and a little for the two searches' ends.
+#[test]
+fn each_profile_end_is_where_a_refit_rises_by_t_squared() {
+    // Student's t, 0.975, 196 degrees of freedom (200 samples, four parameters).
+    let t = 1.972141;
+    let mut rng = Rng::new(0x0e2d);
+    let (mut checked, mut moved) = (0, 0);
+    for (k, (scenario, time, force, peak)) in scenarios(8, 0x9a55).into_iter().enumerate() {
+        let sigma = 0.01 * peak;
+        let noisy: Vec<f64> = force.iter().map(|f| f + sigma * normal(&mut rng)).collect();
+        let answer = fit(&fit_request(&scenario, &time, &noisy, sigma));
+        let chi_square = |answer: &Value| {
+            time.len() as f64 * (answer["residual_rms"].as_f64().unwrap() / sigma).powi(2)
+        };
+        let best = chi_square(&answer);
+        for p in answer["parameters"].as_array().unwrap() {
+            if p["identifiable"] != true {
+                continue;
+            }
+            let name = p["name"].as_str().unwrap();
+            let value = p["value"].as_f64().unwrap();
+            let se = p["standard_error"].as_f64().unwrap();
+            let u = |x: f64| {
+                if name == "gamma" {
+                    (x / (1.0 - x)).ln()
+                } else {
+                    x.ln()
+                }
+            };
+            let slope = if name == "gamma" {
+                value * (1.0 - value)
+            } else {
+                value
+            };
+            for (side, sign) in [(0, -1.0), (1, 1.0)] {
+                let end = p["interval_95"][side].as_f64().unwrap();
+                // How far the profile's end is from the covariance one, in u.
+                if ((u(end) - u(value)) * sign - t * se / slope).abs() > 0.05 * t * se / slope {
+                    moved += 1;
+                }
+                let mut request = fit_request(&scenario, &time, &noisy, sigma);
+                request["contact"] = answer["contact"].clone();
+                request["contact"][name] = json!(end);
+                let others: Vec<&str> = FIELDS.iter().copied().filter(|f| *f != name).collect();
+                request["fit"] = json!(others);
+                let held = fit(&request);
+                assert_eq!(
+                    held["converged"], true,
+                    "scenario {k}, {name} at {end}: {held:#}"
+                );
+                let rise = chi_square(&held) - best;
+                assert!(
+                    (rise - t * t).abs() <= 0.05 * t * t,
+                    "scenario {k}: {name} held at {end} raises the chi-square by {rise}, not {}",
+                    t * t
+                );
+                checked += 1;
+            }
+        }
+    }
+    eprintln!("{checked} profile ends checked by a re-fit, {moved} of them more than 5 % from the covariance end");
+    assert!(
+        checked >= 10 && moved >= 2,
+        "{checked} ends checked, {moved} moved"
+    );
+}
