@@ -45,8 +45,8 @@
 //! unit length) has no singular value below 1e-9 of the largest with a component of that
 //! parameter above 0.1, the covariance interval's half-width in u is below ln 10 (within a
 //! factor 10 either way), and the profile's ends are found, each within ln 10 in u, before the
-//! evaluations run out. Otherwise
-//! the covariance interval is given, and `identifiable` is false.
+//! evaluations run out. Otherwise the covariance interval is given, and `identifiable` is
+//! false.
 
 use super::impact::impact;
 use crate::contract::answer::ImpactResponse;
@@ -216,9 +216,9 @@ fn parameter(field: FitField) -> Parameter {
 struct Search<'a> {
     case: &'a FitCase,
     map: Map,
-    weights: Vec<f64>,
-    /// Evaluations allowed: [`MAX_EVALUATIONS`] for a fit, [`PROFILE_EVALUATIONS`] for one
-    /// end of a profile.
+    weights: &'a [f64],
+    /// Evaluations allowed: [`MAX_EVALUATIONS`] for a fit's search; for one re-fit of a
+    /// profile, [`PROFILE_EVALUATIONS`] or what is left of the fit's share for profiles.
     budget: usize,
     /// Evaluations so far, against `budget`.
     evaluations: std::cell::Cell<usize>,
@@ -556,7 +556,7 @@ pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
     let problem = Search {
         case,
         map,
-        weights,
+        weights: &weights,
         budget: MAX_EVALUATIONS,
         evaluations: std::cell::Cell::new(0),
     };
@@ -767,7 +767,7 @@ fn profile_interval(
                 fixed,
                 r_max,
             },
-            weights: problem.weights.clone(),
+            weights: problem.weights,
             budget: PROFILE_EVALUATIONS.min(left),
             evaluations: std::cell::Cell::new(0),
         };
@@ -851,23 +851,14 @@ fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty {
     let p = fit.len();
     let n = at.residuals.len();
     let r_max = problem.map.r_max;
-    // dvalue/du and the map back from u, per field.
+    // dvalue/du per field; the map to u and back is `to_u` and `from_u`.
     let value = |f: FitField| at.values.get(f);
     let slope = |f: FitField| match f {
         FitField::Gamma => value(f) * (1.0 - value(f)),
         FitField::Radius => value(f) * (1.0 - value(f) / r_max),
         _ => value(f),
     };
-    let back = |f: FitField, u: f64| match f {
-        FitField::Gamma => logistic(u),
-        FitField::Radius => r_max * logistic(u),
-        _ => u.exp(),
-    };
-    let forward = |f: FitField| match f {
-        FitField::Gamma => logit(value(f)),
-        FitField::Radius => logit(value(f) / r_max),
-        _ => value(f).ln(),
-    };
+    let back = |f: FitField, u: f64| from_u(f, u, r_max);
     let ju = DMatrix::from_fn(n, p, |i, j| at.jacobian[(i, j)] * slope(fit[j]));
     let dof = n - p;
     let s2 = if problem.case.sigma.is_some() {
@@ -926,7 +917,7 @@ fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty {
         if singular || !se_u.is_finite() {
             continue;
         }
-        let u = forward(f);
+        let u = to_u(f, value(f), r_max);
         out.standard_error[i] = Some(slope(f).abs() * se_u);
         let (low, high) = (back(f, u - t * se_u), back(f, u + t * se_u));
         if low.is_finite() && high.is_finite() {
