@@ -871,12 +871,24 @@ struct GridWalk<'a> {
     solution: &'a Solution,
     pole_power: Vec<Complex64>,
     pole_ratio: Vec<Complex64>,
-    cut_power: Vec<f64>,
-    cut_ratio: Vec<f64>,
+    /// The cut's terms c_j e^{-s_j k step} and their ratios e^{-s_j step}, LANES to a chunk
+    /// (the last padded with zeros): whole arrays, so that the update vectorises.
+    cut_power: Vec<[f64; LANES]>,
+    cut_ratio: Vec<[f64; LANES]>,
+    /// Nodes still above the negligible level; the terms of the others are set to zero.
     active: usize,
     k: usize,
     count: usize,
     step: f64,
+}
+
+/// f of each of `values`, in chunks of LANES, the last padded with zeros.
+fn chunked(values: &[f64], f: impl Fn(f64) -> f64) -> Vec<[f64; LANES]> {
+    let mut chunks = vec![[0.0; LANES]; values.len().div_ceil(LANES)];
+    for (out, &value) in chunks.as_flattened_mut().iter_mut().zip(values) {
+        *out = f(value);
+    }
+    chunks
 }
 
 impl<'a> GridWalk<'a> {
@@ -889,8 +901,8 @@ impl<'a> GridWalk<'a> {
                 .map(|t| t.residue * t.weight)
                 .collect(),
             pole_ratio: solution.terms.iter().map(|t| (t.q * step).exp()).collect(),
-            cut_power: solution.cut.c.clone(),
-            cut_ratio: solution.cut.s.iter().map(|s| decay(s * step)).collect(),
+            cut_power: chunked(&solution.cut.c, |c| c),
+            cut_ratio: chunked(&solution.cut.s, |s| decay(s * step)),
             active: solution.cut.s.len(),
             k: 0,
             count,
@@ -910,29 +922,32 @@ impl Iterator for GridWalk<'_> {
         let s = &self.solution.cut.s;
         while self.active > 0 && s[self.active - 1] * tau > NEGLIGIBLE_DECAY {
             self.active -= 1;
+            // Zero rather than decay on: the term is negligible, and would turn subnormal.
+            self.cut_power[self.active / LANES][self.active % LANES] = 0.0;
         }
         let mut value = 0.0;
         for (power, ratio) in self.pole_power.iter_mut().zip(&self.pole_ratio) {
             value += power.re;
             *power *= ratio;
         }
-        let n = self.active;
-        // Independent partial sums: one running sum would serialise on the add latency.
-        let mut partial = [0.0f64; LANES];
-        let mut powers = self.cut_power[..n].chunks_exact_mut(LANES);
-        let mut ratios = self.cut_ratio[..n].chunks_exact(LANES);
-        for (power, ratio) in (&mut powers).zip(&mut ratios) {
-            for lane in 0..LANES {
-                partial[lane] += power[lane];
-                power[lane] *= ratio[lane];
-            }
-        }
-        for (power, ratio) in powers.into_remainder().iter_mut().zip(ratios.remainder()) {
-            partial[0] += *power;
-            *power *= ratio;
-        }
-        let cut: f64 = partial.iter().sum();
+        let chunks = self.active.div_ceil(LANES);
+        let cut = sum_and_advance(&mut self.cut_power[..chunks], &self.cut_ratio[..chunks]);
         self.k += 1;
         Some(value + cut)
     }
+}
+
+/// The sum of `power`, then each power times its ratio. (A function of its own: its
+/// arguments are known not to overlap, which the update's vectorisation needs.)
+fn sum_and_advance(power: &mut [[f64; LANES]], ratio: &[[f64; LANES]]) -> f64 {
+    // Independent partial sums: one running sum would serialise on the add latency.
+    let mut partial = [0.0f64; LANES];
+    for (power, ratio) in power.iter_mut().zip(ratio) {
+        let now = *power;
+        for lane in 0..LANES {
+            partial[lane] += now[lane];
+        }
+        *power = std::array::from_fn(|lane| now[lane] * ratio[lane]);
+    }
+    partial.iter().sum()
 }
