@@ -78,7 +78,10 @@ impl Panel {
 }
 
 /// The integrand at the 15 abscissas of a panel, all at once (so that its loop vectorises).
-type Integrand<'a> = dyn Fn(&[f64; 15], &mut [f64; 15]) + 'a;
+/// Abscissas in a batch: the panel's 15 and a 16th (a copy of the centre) so that the batch
+/// divides into vector lanes.
+const BATCH: usize = 16;
+type Integrand<'a> = dyn Fn(&[f64; BATCH], &mut [f64; BATCH]) + 'a;
 
 fn panel(h: &Integrand<'_>, lo: f64, hi: f64) -> Panel {
     let centre = 0.5 * (lo + hi);
@@ -86,12 +89,12 @@ fn panel(h: &Integrand<'_>, lo: f64, hi: f64) -> Panel {
     let mut nodes = [(0.0, 0.0); 15];
     let mut gauss_nodes = [(0.0, 0.0); 7];
     let mut weights = [0.0; 15];
-    let mut abscissas = [0.0; 15];
-    let mut values = [0.0; 15];
+    let mut abscissas = [centre; BATCH];
+    let mut values = [0.0; BATCH];
     let mut gauss = 0.0;
     // Ascending abscissas: -x_0 .. -x_6, 0, x_6 .. x_0 (x_i from the end of KRONROD_NODES).
     let side = |k: usize| if k < 7 { (k, -1.0) } else { (14 - k, 1.0) };
-    for (k, x) in abscissas.iter_mut().enumerate() {
+    for (k, x) in abscissas[..15].iter_mut().enumerate() {
         let (i, sign) = side(k);
         *x = centre + sign * half * KRONROD_NODES[i];
     }
@@ -396,7 +399,7 @@ pub(crate) fn cut_rule(
             0.0
         }
     };
-    let h_panel = |x: &[f64; 15], out: &mut [f64; 15]| {
+    let h_panel = |x: &[f64; BATCH], out: &mut [f64; BATCH]| {
         transform.cut_density_log_many(x, out);
         if !windows.is_empty() {
             for (out, &x) in out.iter_mut().zip(x) {
@@ -586,7 +589,7 @@ mod tests {
                 }
             };
             let expected = exact(degree) + 0.5 * exact(degree.saturating_sub(1));
-            let batch = |x: &[f64; 15], out: &mut [f64; 15]| {
+            let batch = |x: &[f64; BATCH], out: &mut [f64; BATCH]| {
                 for (out, &x) in out.iter_mut().zip(x) {
                     *out = f(x);
                 }

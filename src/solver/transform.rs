@@ -217,7 +217,7 @@ impl Transform {
         let m = self.m[0] - s * self.m[1];
         // Im(m / d) = -m Im(d) / |d|^2 for real m.
         let im = -m * d_im / (d_re * d_re + d_im * d_im);
-        -im * s / std::f64::consts::PI
+        -im * s * std::f64::consts::FRAC_1_PI
     }
 
     /// [`Self::cut_density_log`] at each of `x`, into `out`: one loop that vectorises.
