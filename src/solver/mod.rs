@@ -541,8 +541,10 @@ impl Solution {
     }
 
     /// Scaled force on the grid k * step, k = 0..count, by recurrences on the exponentials.
-    fn scaled_grid(&self, step: f64, count: usize) -> GridWalk<'_> {
-        GridWalk::new(self, step, count)
+    /// `whole`: the walk will be taken to its end (a scan that stops early does better without
+    /// the slow nodes' series, which is computed for every time at the start).
+    fn scaled_grid(&self, step: f64, count: usize, whole: bool) -> GridWalk<'_> {
+        GridWalk::new(self, step, count, whole)
     }
 
     /// Summary figures: peak, its time, the contact duration and the impulse.
@@ -562,7 +564,7 @@ impl Solution {
         let count = (HORIZON / step).ceil() as usize + 1;
         let mut values: Vec<f64> = Vec::new();
         let mut crossing = None;
-        for (k, value) in self.scaled_grid(step, count).enumerate() {
+        for (k, value) in self.scaled_grid(step, count, false).enumerate() {
             values.push(value);
             if k > 0 && value <= 0.0 {
                 crossing = Some(k);
@@ -726,7 +728,7 @@ impl Solution {
             None => samples,
         };
         let mut out: Vec<f64> = self
-            .scaled_grid(step * self.omega, active)
+            .scaled_grid(step * self.omega, active, true)
             .map(|g| g * self.force_scale)
             .collect();
         if let Some(first) = out.first_mut() {
@@ -875,8 +877,13 @@ struct GridWalk<'a> {
     /// (the last padded with zeros): whole arrays, so that the update vectorises.
     cut_power: Vec<[f64; LANES]>,
     cut_ratio: Vec<[f64; LANES]>,
-    /// Nodes still above the negligible level; the terms of the others are set to zero.
+    /// Nodes `slow..slow + active` are walked; the terms of the negligible ones above them
+    /// are set to zero.
     active: usize,
+    /// The nodes below `slow` (s_j times the last time at most 1), summed as one Taylor series
+    /// in tau: their sum at each grid time.
+    slow: usize,
+    slow_sums: Vec<f64>,
     k: usize,
     count: usize,
     step: f64,
@@ -891,8 +898,54 @@ fn chunked(values: &[f64], f: impl Fn(f64) -> f64) -> Vec<[f64; LANES]> {
     chunks
 }
 
+/// Terms of the Taylor series of the grid walk's slow nodes (s tau <= 1): the remainder is
+/// below 1 / SERIES_TERMS! (4e-19) of their weight.
+const SERIES_TERMS: usize = 20;
+
+/// a_m = sum_j c_j (-s_j)^m / m!, so that sum_j c_j e^{-s_j tau} = sum_m a_m tau^m.
+fn taylor_coefficients(s: &[f64], c: &[f64]) -> [f64; SERIES_TERMS] {
+    let mut series = [0.0; SERIES_TERMS];
+    for (&s, &c) in s.iter().zip(c) {
+        let mut term = c;
+        for (m, a) in series.iter_mut().enumerate() {
+            *a += term;
+            term *= -s / (m + 1) as f64;
+        }
+    }
+    series
+}
+
+/// sum_m series_m tau^m at tau = k step, k = 0..count, LANES times at once (Horner's rule
+/// is a chain of dependent steps; lanes side by side vectorise).
+fn series_on_grid(series: &[f64; SERIES_TERMS], step: f64, count: usize) -> Vec<f64> {
+    let mut sums = vec![[0.0; LANES]; count.div_ceil(LANES)];
+    for (chunk, lanes) in sums.iter_mut().enumerate() {
+        let tau: [f64; LANES] = std::array::from_fn(|lane| (chunk * LANES + lane) as f64 * step);
+        let mut sum = [series[SERIES_TERMS - 1]; LANES];
+        for &a in series[..SERIES_TERMS - 1].iter().rev() {
+            sum = std::array::from_fn(|lane| sum[lane] * tau[lane] + a);
+        }
+        *lanes = sum;
+    }
+    let mut sums = sums.into_flattened();
+    sums.truncate(count);
+    sums
+}
+
 impl<'a> GridWalk<'a> {
-    fn new(solution: &'a Solution, step: f64, count: usize) -> Self {
+    fn new(solution: &'a Solution, step: f64, count: usize, whole: bool) -> Self {
+        let (s, c) = (&solution.cut.s, &solution.cut.c);
+        let last = step * count.saturating_sub(1) as f64;
+        // A node costs one step a sample, the series SERIES_TERMS: worth it for more nodes.
+        let slow = match s.partition_point(|&s| s * last <= 1.0) {
+            slow if whole && slow > SERIES_TERMS => slow,
+            _ => 0,
+        };
+        let slow_sums = if slow > 0 {
+            series_on_grid(&taylor_coefficients(&s[..slow], &c[..slow]), step, count)
+        } else {
+            Vec::new()
+        };
         Self {
             solution,
             pole_power: solution
@@ -901,12 +954,34 @@ impl<'a> GridWalk<'a> {
                 .map(|t| t.residue * t.weight)
                 .collect(),
             pole_ratio: solution.terms.iter().map(|t| (t.q * step).exp()).collect(),
-            cut_power: chunked(&solution.cut.c, |c| c),
-            cut_ratio: chunked(&solution.cut.s, |s| decay(s * step)),
-            active: solution.cut.s.len(),
+            cut_power: chunked(&c[slow..], |c| c),
+            cut_ratio: chunked(&s[slow..], |s| decay(s * step)),
+            active: s.len() - slow,
+            slow,
+            slow_sums,
             k: 0,
             count,
             step,
+        }
+    }
+}
+
+/// Every this many samples the grid walk computes its exponentials afresh: the recurrences
+/// round once a sample, so their error grows with the sample's index (to 2e-13 of the peak at
+/// 4096 samples without restarts).
+const RESTART: usize = 128;
+
+impl GridWalk<'_> {
+    /// Each term at scaled time `tau` evaluated directly, in place of its recurrence.
+    fn restart(&mut self, tau: f64) {
+        let solution = self.solution;
+        for (power, term) in self.pole_power.iter_mut().zip(&solution.terms) {
+            *power = term.residue * term.weight * (term.q * tau).exp();
+        }
+        let walked = self.slow..self.slow + self.active;
+        let (s, c) = (&solution.cut.s[walked.clone()], &solution.cut.c[walked]);
+        for ((power, &s), &c) in self.cut_power.as_flattened_mut().iter_mut().zip(s).zip(c) {
+            *power = c * decay(s * tau);
         }
     }
 }
@@ -919,13 +994,16 @@ impl Iterator for GridWalk<'_> {
             return None;
         }
         let tau = self.k as f64 * self.step;
-        let s = &self.solution.cut.s;
+        let s = &self.solution.cut.s[self.slow..];
         while self.active > 0 && s[self.active - 1] * tau > NEGLIGIBLE_DECAY {
             self.active -= 1;
             // Zero rather than decay on: the term is negligible, and would turn subnormal.
             self.cut_power[self.active / LANES][self.active % LANES] = 0.0;
         }
-        let mut value = 0.0;
+        if self.k > 0 && self.k % RESTART == 0 {
+            self.restart(tau);
+        }
+        let mut value = self.slow_sums.get(self.k).copied().unwrap_or(0.0);
         for (power, ratio) in self.pole_power.iter_mut().zip(&self.pole_ratio) {
             value += power.re;
             *power *= ratio;

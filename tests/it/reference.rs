@@ -18,13 +18,7 @@ fn reference_cases_match_to_1e_10() {
 /// the windows had rules of their own, these were off by up to 5e-10 of the peak.
 #[test]
 fn near_lip_cases_match_to_1e_13() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/near_lip_cases.json"
-    ))
-    .expect("near-lip reference file");
-    let data: Value = serde_json::from_str(&text).expect("near-lip JSON");
-    let cases = data["cases"].as_array().expect("cases");
+    let cases = &near_lip_cases();
     assert_eq!(cases.len(), 24);
     for case in cases {
         let lip = case["lip_distance"].as_f64().unwrap();
@@ -33,6 +27,53 @@ fn near_lip_cases_match_to_1e_13() {
         assert!((0.95..0.999).contains(&gamma));
     }
     check_cases(cases, 1e-13);
+}
+
+fn near_lip_cases() -> Vec<Value> {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/near_lip_cases.json"
+    ))
+    .expect("near-lip reference file");
+    let data: Value = serde_json::from_str(&text).expect("near-lip JSON");
+    data["cases"].as_array().expect("cases").clone()
+}
+
+/// The force on a uniform grid (`force_on_grid`: each exponential advanced by one
+/// multiplication a sample, the slowest cut nodes summed as a Taylor series in t) against the
+/// force computed at each of those times on its own (`model_force`: every exponential
+/// evaluated afresh), for the reference and the near-lip cases at 16, 256 and 4096 samples over
+/// the contact: within 2.5e-14 of the peak (the worst is 1.6e-14). The recurrences round once a
+/// sample; without their restarts every 128 samples the error grew with the samples, to 2.2e-13
+/// of the peak at 4096.
+#[test]
+fn grid_forces_match_the_force_evaluated_at_each_time() {
+    let mut checked = 0;
+    let mut worst = 0.0f64;
+    for case in cases().iter().chain(&near_lip_cases()) {
+        let name = case["name"].as_str().unwrap();
+        let request = ImpactRequest::validate(&case["request"], validator()).expect("valid");
+        let solution = head_impact::solver::Solution::new(request.scenario()).unwrap();
+        let summary = solution.summary().unwrap();
+        let end = summary.contact_duration.expect("contact ends");
+        for samples in [16, 256, 4096] {
+            let step = end / (samples - 1) as f64;
+            let grid = solution.force_on_grid(step, samples, summary.contact_duration);
+            let bound = 2.5e-14;
+            for (k, &got) in grid.iter().enumerate().take(samples - 1).skip(1) {
+                let want = solution.model_force(k as f64 * step);
+                let err = (got - want).abs() / summary.peak_force;
+                worst = worst.max(err / bound);
+                assert!(
+                    err < bound,
+                    "{name}, {samples} samples, sample {k}: {got} against {want} ({err:e} of the peak)"
+                );
+                checked += 1;
+            }
+        }
+    }
+    println!("{checked} grid forces, the worst at {worst:.2} of its bound");
+    assert!(checked > 27 * 4000);
 }
 
 /// Each case's peak, time of peak, contact duration and impulse within `bound` relative, its
