@@ -902,17 +902,31 @@ fn chunked(values: &[f64], f: impl Fn(f64) -> f64) -> Vec<[f64; LANES]> {
 /// below 1 / SERIES_TERMS! (4e-19) of their weight.
 const SERIES_TERMS: usize = 20;
 
-/// a_m = sum_j c_j (-s_j)^m / m!, so that sum_j c_j e^{-s_j tau} = sum_m a_m tau^m.
+/// a_m = sum_j c_j (-s_j)^m / m!, so that sum_j c_j e^{-s_j tau} = sum_m a_m tau^m (LANES
+/// nodes side by side, so that the loop vectorises).
 fn taylor_coefficients(s: &[f64], c: &[f64]) -> [f64; SERIES_TERMS] {
-    let mut series = [0.0; SERIES_TERMS];
-    for (&s, &c) in s.iter().zip(c) {
-        let mut term = c;
-        for (m, a) in series.iter_mut().enumerate() {
-            *a += term;
-            term *= -s / (m + 1) as f64;
+    let inverse: [f64; SERIES_TERMS] = std::array::from_fn(|m| 1.0 / (m + 1) as f64);
+    let mut lanes = [[0.0; LANES]; SERIES_TERMS];
+    let (s_chunks, c_chunks) = (s.chunks_exact(LANES), c.chunks_exact(LANES));
+    let (s_rest, c_rest) = (s_chunks.remainder(), c_chunks.remainder());
+    for (s, c) in s_chunks.zip(c_chunks) {
+        let mut term = [0.0; LANES];
+        term.copy_from_slice(c);
+        for (a, inverse) in lanes.iter_mut().zip(inverse) {
+            for lane in 0..LANES {
+                a[lane] += term[lane];
+                term[lane] *= -s[lane] * inverse;
+            }
         }
     }
-    series
+    for (&s, &c) in s_rest.iter().zip(c_rest) {
+        let mut term = c;
+        for (a, inverse) in lanes.iter_mut().zip(inverse) {
+            a[0] += term;
+            term *= -s * inverse;
+        }
+    }
+    lanes.map(|a| a.iter().sum())
 }
 
 /// sum_m series_m tau^m at tau = k step, k = 0..count, LANES times at once (Horner's rule
@@ -1012,6 +1026,11 @@ impl Iterator for GridWalk<'_> {
         let cut = sum_and_advance(&mut self.cut_power[..chunks], &self.cut_ratio[..chunks]);
         self.k += 1;
         Some(value + cut)
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let left = self.count.saturating_sub(self.k);
+        (left, Some(left))
     }
 }
 
