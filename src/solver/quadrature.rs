@@ -77,10 +77,10 @@ impl Panel {
     }
 }
 
-/// The integrand at the 15 abscissas of a panel, all at once (so that its loop vectorises).
-/// Abscissas in a batch: the panel's 15 and a 16th (a copy of the centre) so that the batch
+/// Abscissas in a batch: the panel's 15 and a 16th (a copy of the centre), so that the batch
 /// divides into vector lanes.
 const BATCH: usize = 16;
+/// The integrand at the abscissas of a panel, all at once (so that its loop vectorises).
 type Integrand<'a> = dyn Fn(&[f64; BATCH], &mut [f64; BATCH]) + 'a;
 
 fn panel(h: &Integrand<'_>, lo: f64, hi: f64) -> Panel {
