@@ -903,27 +903,17 @@ fn chunked(values: &[f64], f: impl Fn(f64) -> f64) -> Vec<[f64; LANES]> {
 const SERIES_TERMS: usize = 20;
 
 /// a_m = sum_j c_j (-s_j)^m / m!, so that sum_j c_j e^{-s_j tau} = sum_m a_m tau^m (LANES
-/// nodes side by side, so that the loop vectorises).
+/// nodes side by side, so that the loop vectorises; the padding has c = 0).
 fn taylor_coefficients(s: &[f64], c: &[f64]) -> [f64; SERIES_TERMS] {
     let inverse: [f64; SERIES_TERMS] = std::array::from_fn(|m| 1.0 / (m + 1) as f64);
     let mut lanes = [[0.0; LANES]; SERIES_TERMS];
-    let (s_chunks, c_chunks) = (s.chunks_exact(LANES), c.chunks_exact(LANES));
-    let (s_rest, c_rest) = (s_chunks.remainder(), c_chunks.remainder());
-    for (s, c) in s_chunks.zip(c_chunks) {
-        let mut term = [0.0; LANES];
-        term.copy_from_slice(c);
+    for (s, &c) in chunked(s, |s| s).iter().zip(&chunked(c, |c| c)) {
+        let mut term = c;
         for (a, inverse) in lanes.iter_mut().zip(inverse) {
             for lane in 0..LANES {
                 a[lane] += term[lane];
                 term[lane] *= -s[lane] * inverse;
             }
-        }
-    }
-    for (&s, &c) in s_rest.iter().zip(c_rest) {
-        let mut term = c;
-        for (a, inverse) in lanes.iter_mut().zip(inverse) {
-            a[0] += term;
-            term *= -s * inverse;
         }
     }
     lanes.map(|a| a.iter().sum())

@@ -4,7 +4,7 @@
 //! `scripts/near-lip-reference.py`).
 
 use crate::common::validator;
-use crate::common::{cases, relative_to};
+use crate::common::{cases, near_lip_cases, relative_to};
 use head_impact::contract::ImpactRequest;
 use serde_json::Value;
 
@@ -27,16 +27,6 @@ fn near_lip_cases_match_to_1e_13() {
         assert!((0.95..0.999).contains(&gamma));
     }
     check_cases(cases, 1e-13);
-}
-
-fn near_lip_cases() -> Vec<Value> {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/near_lip_cases.json"
-    ))
-    .expect("near-lip reference file");
-    let data: Value = serde_json::from_str(&text).expect("near-lip JSON");
-    data["cases"].as_array().expect("cases").clone()
 }
 
 /// The force on a uniform grid (`force_on_grid`: each exponential advanced by one

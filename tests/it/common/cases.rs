@@ -1,5 +1,6 @@
 //! The reference cases of `tests/data/impact_cases.json`, a copy of
-//! `shared/reference/impact_cases.json`: requests with 30-digit reference answers.
+//! `shared/reference/impact_cases.json`, and of `tests/data/near_lip_cases.json`: requests with
+//! 30-digit reference answers.
 
 use serde_json::Value;
 use std::sync::OnceLock;
@@ -20,6 +21,18 @@ fn reference() -> &'static Value {
 /// The reference cases: `name`, `request` and `expect` each.
 pub fn cases() -> Vec<Value> {
     reference()["cases"].as_array().expect("cases").clone()
+}
+
+/// The near-lip cases (`examples/near_lip_cases.rs`, `scripts/near-lip-reference.py`): `name`,
+/// `lip_distance`, `request` and `expect` each.
+pub fn near_lip_cases() -> Vec<Value> {
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/near_lip_cases.json"
+    );
+    let text = std::fs::read_to_string(file).unwrap_or_else(|e| panic!("{file}: {e}"));
+    let data: Value = serde_json::from_str(&text).expect("near-lip JSON");
+    data["cases"].as_array().expect("cases").clone()
 }
 
 /// The request of reference case `i`, compact JSON.
