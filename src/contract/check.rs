@@ -16,20 +16,191 @@
 use super::shown::{self, kind};
 use crate::domain::{FieldError, Num};
 use serde_json::{Map, Value};
+use std::collections::HashMap;
 
 /// At most this many errors about the entries of one array are listed.
 const MAX_ENTRY_ERRORS: usize = 20;
 
-/// The schemas of the request types, by component name.
+/// The schemas of the request types, by component name, and the same schemas compiled for the
+/// walk.
+///
+/// The walk reads a dozen keywords of every schema it passes; looked up by name in the JSON
+/// form, on every request, those lookups took most of the time of validating an /impact
+/// request (24.7 us of it, against the solve's 66). [`Node`]s hold them as fields, read once
+/// here.
 #[derive(Debug, Clone, Default)]
 pub struct Validator {
     schemas: Map<String, Value>,
+    /// The compiled schemas: the components first, in the order of `schemas`, then the inline
+    /// schemas they hold.
+    nodes: Vec<Node>,
+    /// The index of each component in `nodes`.
+    components: HashMap<String, usize>,
+}
+
+/// One schema with the keywords the walk understands, its sub-schemas by index.
+#[derive(Debug, Clone, Default)]
+struct Node {
+    /// The component this whole schema refers to (`$ref`; the other keywords are ignored).
+    reference: Option<usize>,
+    /// The component's name: the title of a referring `oneOf` alternative without `title`.
+    component: Option<String>,
+    title: Option<String>,
+    /// The description, which states the unit of a number.
+    description: Option<String>,
+    all_of: Option<Vec<usize>>,
+    one_of: Option<Vec<usize>>,
+    /// `type`, a name or a list of names, as written.
+    types: Option<Value>,
+    allowed: Option<Vec<Value>>,
+    minimum: Option<f64>,
+    exclusive_minimum: Option<f64>,
+    maximum: Option<f64>,
+    exclusive_maximum: Option<f64>,
+    /// The properties in the schema's order, each with its schema.
+    properties: Option<Vec<(String, usize)>>,
+    required: Option<Vec<String>>,
+    /// `additionalProperties: false`.
+    closed: bool,
+    min_items: Option<u64>,
+    max_items: Option<u64>,
+    items: Option<usize>,
+}
+
+impl Node {
+    fn property(&self, name: &str) -> Option<usize> {
+        self.properties
+            .as_ref()?
+            .iter()
+            .find(|(known, _)| known == name)
+            .map(|&(_, node)| node)
+    }
+
+    fn property_names(&self) -> Vec<&str> {
+        self.properties
+            .iter()
+            .flatten()
+            .map(|(name, _)| name.as_str())
+            .collect()
+    }
+
+    fn required(&self) -> &[String] {
+        self.required.as_deref().unwrap_or_default()
+    }
+
+    /// Whether it is a number or an integer (possibly nullable).
+    fn is_numeric(&self) -> bool {
+        match &self.types {
+            Some(Value::String(t)) => t == "number" || t == "integer",
+            Some(Value::Array(ts)) => ts.iter().any(|t| t == "number" || t == "integer"),
+            _ => false,
+        }
+    }
+}
+
+/// The component a schema refers to by `$ref`, by name.
+fn reference_of(schema: &Value) -> Option<&str> {
+    let reference = schema.get("$ref")?.as_str()?;
+    Some(reference.rsplit('/').next().unwrap_or(reference))
+}
+
+/// Compiles the schemas' JSON form into [`Node`]s.
+struct Compiler<'a> {
+    nodes: Vec<Node>,
+    components: &'a HashMap<String, usize>,
+}
+
+impl Compiler<'_> {
+    /// # Panics
+    /// If a `$ref` names no component: a bug of the contract, found when it is built.
+    fn component(&self, name: &str) -> usize {
+        *self
+            .components
+            .get(name)
+            .unwrap_or_else(|| panic!("the contract has no schema {name}"))
+    }
+
+    /// The index of `schema`: its component's if it is a `$ref`, a new node's otherwise.
+    fn schema(&mut self, schema: &Value) -> usize {
+        if let Some(name) = reference_of(schema) {
+            return self.component(name);
+        }
+        let node = self.node(schema);
+        self.nodes.push(node);
+        self.nodes.len() - 1
+    }
+
+    fn node(&mut self, schema: &Value) -> Node {
+        let text = |key: &str| schema.get(key).and_then(Value::as_str).map(str::to_owned);
+        let title = text("title");
+        if let Some(name) = reference_of(schema) {
+            return Node {
+                reference: Some(self.component(name)),
+                title,
+                ..Node::default()
+            };
+        }
+        let number = |key: &str| schema.get(key).and_then(Value::as_f64);
+        let count = |key: &str| schema.get(key).and_then(Value::as_u64);
+        let list = |key: &str| schema.get(key).and_then(Value::as_array);
+        Node {
+            reference: None,
+            component: None,
+            title,
+            description: text("description"),
+            all_of: list("allOf").map(|parts| parts.iter().map(|p| self.schema(p)).collect()),
+            one_of: list("oneOf").map(|parts| parts.iter().map(|p| self.schema(p)).collect()),
+            types: schema.get("type").cloned(),
+            allowed: list("enum").cloned(),
+            minimum: number("minimum"),
+            exclusive_minimum: number("exclusiveMinimum"),
+            maximum: number("maximum"),
+            exclusive_maximum: number("exclusiveMaximum"),
+            properties: schema
+                .get("properties")
+                .and_then(Value::as_object)
+                .map(|p| p.iter().map(|(n, s)| (n.clone(), self.schema(s))).collect()),
+            required: list("required").map(|names| {
+                names
+                    .iter()
+                    .filter_map(Value::as_str)
+                    .map(str::to_owned)
+                    .collect()
+            }),
+            closed: schema.get("additionalProperties") == Some(&Value::Bool(false)),
+            min_items: count("minItems"),
+            max_items: count("maxItems"),
+            items: schema.get("items").map(|items| self.schema(items)),
+        }
+    }
 }
 
 impl Validator {
     /// A validator of the components `schemas` (`components.schemas` of the document).
+    ///
+    /// # Panics
+    /// If a `$ref` names no component of `schemas`: a bug of the contract.
     pub fn new(schemas: Map<String, Value>) -> Self {
-        Self { schemas }
+        let components: HashMap<String, usize> = schemas
+            .keys()
+            .enumerate()
+            .map(|(index, name)| (name.clone(), index))
+            .collect();
+        let mut compiler = Compiler {
+            nodes: vec![Node::default(); schemas.len()],
+            components: &components,
+        };
+        for (index, (name, schema)) in schemas.iter().enumerate() {
+            let mut node = compiler.node(schema);
+            node.component = Some(name.clone());
+            compiler.nodes[index] = node;
+        }
+        let nodes = compiler.nodes;
+        Self {
+            schemas,
+            nodes,
+            components,
+        }
     }
 
     /// The schemas it checks against.
@@ -48,47 +219,46 @@ impl Validator {
     }
 
     /// Every violation of component `name` by `value`, paths prefixed by `prefix`.
+    ///
+    /// # Panics
+    /// If there is no such component.
     pub fn check(&self, name: &str, value: &Value, prefix: &str) -> Vec<FieldError> {
+        let index = *self
+            .components
+            .get(name)
+            .unwrap_or_else(|| panic!("the contract has no schema {name}"));
         let mut errors = Vec::new();
-        self.walk(
-            self.component(name),
-            value,
-            &Path::Root(prefix),
-            None,
-            &mut errors,
-        );
+        self.walk(index, value, &Path::Root(prefix), None, &mut errors);
         errors
     }
 
-    fn resolve<'a>(&'a self, schema: &'a Value) -> &'a Value {
-        let mut schema = schema;
-        while let Some(reference) = schema.get("$ref").and_then(Value::as_str) {
-            let name = reference.rsplit('/').next().unwrap_or(reference);
-            schema = self.component(name);
+    /// The node a schema stands for, its references followed.
+    fn resolve(&self, index: usize) -> &Node {
+        let mut node = &self.nodes[index];
+        while let Some(target) = node.reference {
+            node = &self.nodes[target];
         }
-        schema
+        node
     }
 
     fn walk(
         &self,
-        schema: &Value,
+        index: usize,
         value: &Value,
         path: &Path<'_>,
         unit: Option<&str>,
         errors: &mut Vec<FieldError>,
     ) {
-        let schema = self.resolve(schema);
+        let schema = self.resolve(index);
         // The description that states the unit; read only if a message needs it.
-        let unit = schema.get("description").and_then(Value::as_str).or(unit);
-        if let Some(all) = schema.get("allOf").and_then(Value::as_array) {
-            for part in all {
-                self.walk(part, value, path, unit, errors);
-            }
+        let unit = schema.description.as_deref().or(unit);
+        for &part in schema.all_of.iter().flatten() {
+            self.walk(part, value, path, unit, errors);
         }
-        if let Some(alternatives) = schema.get("oneOf").and_then(Value::as_array) {
+        if let Some(alternatives) = &schema.one_of {
             self.one_of(alternatives, value, path, unit, errors);
         }
-        if let Some(types) = schema.get("type") {
+        if let Some(types) = &schema.types {
             if !type_matches(types, value) {
                 errors.push(FieldError::new(
                     path.shown(),
@@ -102,7 +272,7 @@ impl Validator {
                 return;
             }
         }
-        if let Some(allowed) = schema.get("enum").and_then(Value::as_array) {
+        if let Some(allowed) = &schema.allowed {
             if !allowed.iter().any(|a| same(a, value)) {
                 let listed: Vec<String> = allowed.iter().map(shown::value).collect();
                 errors.push(FieldError::new(
@@ -119,7 +289,7 @@ impl Validator {
         match value {
             Value::Number(n) => {
                 let x = n.as_f64().unwrap_or(f64::NAN);
-                self.bounds(schema, x, path, unit, errors);
+                Self::bounds(schema, x, path, unit, errors);
             }
             Value::Object(members) => self.object(schema, members, path, errors),
             Value::Array(items) => self.array(schema, items, path, errors),
@@ -128,73 +298,61 @@ impl Validator {
     }
 
     fn bounds(
-        &self,
-        schema: &Value,
+        schema: &Node,
         x: f64,
         path: &Path<'_>,
         unit: Option<&str>,
         errors: &mut Vec<FieldError>,
     ) {
-        let bound = |key: &str| schema.get(key).and_then(Value::as_f64);
-        let unit = unit_words(unit.and_then(unit_of));
         let broken = [
-            ("minimum", "at least", bound("minimum").filter(|&m| x < m)),
-            (
-                "exclusiveMinimum",
-                "greater than",
-                bound("exclusiveMinimum").filter(|&m| x <= m),
-            ),
-            ("maximum", "at most", bound("maximum").filter(|&m| x > m)),
-            (
-                "exclusiveMaximum",
-                "less than",
-                bound("exclusiveMaximum").filter(|&m| x >= m),
-            ),
+            ("at least", schema.minimum.filter(|&m| x < m)),
+            ("greater than", schema.exclusive_minimum.filter(|&m| x <= m)),
+            ("at most", schema.maximum.filter(|&m| x > m)),
+            ("less than", schema.exclusive_maximum.filter(|&m| x >= m)),
         ];
+        let Some((words, limit)) = broken
+            .into_iter()
+            .find_map(|(words, limit)| limit.map(|limit| (words, limit)))
+        else {
+            return;
+        };
         let rules: Vec<String> = [
-            bound("minimum").map(|m| format!(">= {}", Num(m))),
-            bound("exclusiveMinimum").map(|m| format!("> {}", Num(m))),
-            bound("maximum").map(|m| format!("<= {}", Num(m))),
-            bound("exclusiveMaximum").map(|m| format!("< {}", Num(m))),
+            schema.minimum.map(|m| format!(">= {}", Num(m))),
+            schema.exclusive_minimum.map(|m| format!("> {}", Num(m))),
+            schema.maximum.map(|m| format!("<= {}", Num(m))),
+            schema.exclusive_maximum.map(|m| format!("< {}", Num(m))),
         ]
         .into_iter()
         .flatten()
         .collect();
-        if broken.iter().any(|(_, _, b)| b.is_some()) {
-            let (_, words, limit) = broken
-                .iter()
-                .find(|(_, _, b)| b.is_some())
-                .expect("one is broken");
-            errors.push(FieldError::new(
-                path.shown(),
-                format!(
-                    "must be {words} {}{unit} (range: {}), got {}",
-                    Num(limit.expect("broken")),
-                    rules.join(" and "),
-                    Num(x)
-                ),
-            ));
-        }
+        errors.push(FieldError::new(
+            path.shown(),
+            format!(
+                "must be {words} {}{} (range: {}), got {}",
+                Num(limit),
+                unit_words(unit.and_then(unit_of)),
+                rules.join(" and "),
+                Num(x)
+            ),
+        ));
     }
 
     fn object(
         &self,
-        schema: &Value,
+        schema: &Node,
         members: &Map<String, Value>,
         path: &Path<'_>,
         errors: &mut Vec<FieldError>,
     ) {
-        let properties = schema.get("properties").and_then(Value::as_object);
-        if let Some(required) = schema.get("required").and_then(Value::as_array) {
-            for name in required.iter().filter_map(Value::as_str) {
+        if let Some(required) = &schema.required {
+            for name in required {
                 if !members.contains_key(name) {
                     // Only a number has a unit; an object's parenthesis is something else.
-                    let unit = properties
-                        .and_then(|p| p.get(name))
+                    let unit = schema
+                        .property(name)
                         .map(|p| self.resolve(p))
-                        .filter(|p| is_numeric(p))
-                        .and_then(|p| p.get("description"))
-                        .and_then(Value::as_str);
+                        .filter(|p| p.is_numeric())
+                        .and_then(|p| p.description.as_deref());
                     errors.push(FieldError::new(
                         Path::Member(path, name).to_string(),
                         format!("is required{}", unit_words(unit.and_then(unit_of))),
@@ -203,17 +361,17 @@ impl Validator {
             }
         }
         for (name, member) in members {
-            match properties.and_then(|p| p.get(name)) {
+            match schema.property(name) {
                 Some(property) => {
                     self.walk(property, member, &Path::Member(path, name), None, errors)
                 }
-                None if schema.get("additionalProperties") == Some(&Value::Bool(false)) => {
-                    let known: Vec<&str> = properties
-                        .map(|p| p.keys().map(String::as_str).collect())
-                        .unwrap_or_default();
+                None if schema.closed => {
                     errors.push(FieldError::new(
                         Path::Member(path, &shown::text(name)).to_string(),
-                        format!("unknown field; expected one of: {}", known.join(", ")),
+                        format!(
+                            "unknown field; expected one of: {}",
+                            schema.property_names().join(", ")
+                        ),
                     ));
                 }
                 None => {}
@@ -221,29 +379,22 @@ impl Validator {
         }
     }
 
-    fn array(
-        &self,
-        schema: &Value,
-        items: &[Value],
-        path: &Path<'_>,
-        errors: &mut Vec<FieldError>,
-    ) {
-        let count = |key: &str| schema.get(key).and_then(Value::as_u64);
-        if let Some(least) = count("minItems").filter(|&m| (items.len() as u64) < m) {
+    fn array(&self, schema: &Node, items: &[Value], path: &Path<'_>, errors: &mut Vec<FieldError>) {
+        if let Some(least) = schema.min_items.filter(|&m| (items.len() as u64) < m) {
             errors.push(FieldError::new(
                 path.shown(),
                 format!("must hold at least {least} entries, got {}", items.len()),
             ));
             return;
         }
-        if let Some(most) = count("maxItems").filter(|&m| items.len() as u64 > m) {
+        if let Some(most) = schema.max_items.filter(|&m| items.len() as u64 > m) {
             errors.push(FieldError::new(
                 path.shown(),
                 format!("holds {} entries; at most {most} are allowed", items.len()),
             ));
             return;
         }
-        let Some(item_schema) = schema.get("items") else {
+        let Some(item_schema) = schema.items else {
             return;
         };
         let before = errors.len();
@@ -261,7 +412,7 @@ impl Validator {
     /// such.
     fn one_of(
         &self,
-        alternatives: &[Value],
+        alternatives: &[usize],
         value: &Value,
         path: &Path<'_>,
         unit: Option<&str>,
@@ -269,7 +420,7 @@ impl Validator {
     ) {
         let outcomes: Vec<Vec<FieldError>> = alternatives
             .iter()
-            .map(|alternative| {
+            .map(|&alternative| {
                 let mut found = Vec::new();
                 self.walk(alternative, value, path, unit, &mut found);
                 found
@@ -279,7 +430,7 @@ impl Validator {
         if holding == 1 {
             return;
         }
-        let names: Vec<String> = alternatives.iter().map(|a| self.title_of(a)).collect();
+        let names: Vec<&str> = alternatives.iter().map(|&a| self.title_of(a)).collect();
         if holding > 1 {
             errors.push(FieldError::new(
                 path.shown(),
@@ -287,8 +438,9 @@ impl Validator {
             ));
             return;
         }
+        let null = Value::from("null");
         let non_null: Vec<usize> = (0..alternatives.len())
-            .filter(|&i| self.resolve(&alternatives[i]).get("type") != Some(&Value::from("null")))
+            .filter(|&i| self.resolve(alternatives[i]).types.as_ref() != Some(&null))
             .collect();
         let Value::Object(members) = value else {
             // Not an object: the non-null alternative's own type error says it best.
@@ -297,25 +449,8 @@ impl Validator {
             }
             return;
         };
-        let properties_of = |i: usize| -> Vec<String> {
-            self.resolve(&alternatives[i])
-                .get("properties")
-                .and_then(Value::as_object)
-                .map(|p| p.keys().cloned().collect())
-                .unwrap_or_default()
-        };
-        let required_of = |i: usize| -> Vec<String> {
-            self.resolve(&alternatives[i])
-                .get("required")
-                .and_then(Value::as_array)
-                .map(|r| {
-                    r.iter()
-                        .filter_map(Value::as_str)
-                        .map(str::to_owned)
-                        .collect()
-                })
-                .unwrap_or_default()
-        };
+        let properties_of = |i: usize| self.resolve(alternatives[i]).property_names();
+        let required_of = |i: usize| self.resolve(alternatives[i]).required();
         // The alternative whose required members are all there, and which knows most members.
         // Ties go to the first alternative (the usual form): `max_by_key` keeps the last.
         let best = non_null
@@ -325,7 +460,10 @@ impl Validator {
             .max_by_key(|&i| {
                 let known = properties_of(i);
                 let complete = required_of(i).iter().all(|r| members.contains_key(r));
-                let matched = members.keys().filter(|k| known.contains(k)).count();
+                let matched = members
+                    .keys()
+                    .filter(|k| known.contains(&k.as_str()))
+                    .count();
                 (complete, matched, std::cmp::Reverse(outcomes[i].len()))
             })
             .expect("oneOf has an alternative");
@@ -344,7 +482,7 @@ impl Validator {
                 error.message.starts_with("unknown field")
                     && non_null
                         .iter()
-                        .any(|&i| i != best && properties_of(i).iter().any(|p| p == m))
+                        .any(|&i| i != best && properties_of(i).contains(&m))
             });
             if elsewhere {
                 errors.push(FieldError::new(
@@ -365,18 +503,14 @@ impl Validator {
         }
     }
 
-    fn title_of(&self, schema: &Value) -> String {
-        if let Some(reference) = schema.get("$ref").and_then(Value::as_str) {
-            let name = reference.rsplit('/').next().unwrap_or(reference);
-            if let Some(title) = self.component(name).get("title").and_then(Value::as_str) {
-                return title.to_owned();
-            }
-            return name.to_owned();
-        }
-        schema
-            .get("title")
-            .and_then(Value::as_str)
-            .map_or_else(|| "null".to_owned(), str::to_owned)
+    /// The title of an alternative: its own, or that of the component it refers to, or the
+    /// component's name; `null` for an inline schema without one.
+    fn title_of(&self, index: usize) -> &str {
+        let node = &self.nodes[index];
+        node.title
+            .as_deref()
+            .or(node.component.as_deref())
+            .unwrap_or("null")
     }
 }
 
@@ -392,15 +526,6 @@ pub fn unit_of(description: &str) -> Option<&str> {
         .unwrap_or("")
         .trim();
     (!unit.is_empty()).then_some(unit)
-}
-
-/// Whether a schema is a number or an integer (possibly nullable).
-fn is_numeric(schema: &Value) -> bool {
-    match schema.get("type") {
-        Some(Value::String(t)) => t == "number" || t == "integer",
-        Some(Value::Array(ts)) => ts.iter().any(|t| t == "number" || t == "integer"),
-        _ => false,
-    }
 }
 
 fn unit_words(unit: Option<&str>) -> String {
@@ -580,6 +705,18 @@ mod tests {
         );
         let bad = v.check("Output", &json!({"times": [-1.0, 0.0, "x"]}), "output");
         assert_eq!(fields(&bad), ["output.times[0]", "output.times[2]"]);
+    }
+
+    #[test]
+    #[should_panic(expected = "the contract has no schema Missing")]
+    fn a_reference_to_no_component_is_found_when_the_validator_is_built() {
+        let Value::Object(schemas) = json!({
+            "Shell": {"type": "object", "properties": {
+                "cfc": {"$ref": "#/components/schemas/Missing"}}}
+        }) else {
+            unreachable!()
+        };
+        Validator::new(schemas);
     }
 
     #[test]

@@ -369,7 +369,7 @@ pub(crate) fn scenario_of(
             format!("{prefix}.{name}")
         }
     };
-    let part = |name: &str, errors: &mut Vec<FieldError>| -> Option<Value> {
+    let part = |name: &str, errors: &mut Vec<FieldError>| {
         let at = path(name);
         let whole = if prefix.is_empty() {
             "request body"
@@ -379,10 +379,10 @@ pub(crate) fn scenario_of(
         if touches(errors, &at) || errors.iter().any(|e| e.field == whole) {
             return None;
         }
-        value.get(name).cloned()
+        value.get(name)
     };
-    let shell = |name: &str, member: Option<Value>, errors: &mut Vec<FieldError>| {
-        let parameters: ShellParameters = typed(&member?, &path(name))
+    let shell = |name: &str, member: Option<&Value>, errors: &mut Vec<FieldError>| {
+        let parameters: ShellParameters = typed(member?, &path(name))
             .map_err(|e| errors.push(e))
             .ok()?;
         parameters
@@ -396,7 +396,7 @@ pub(crate) fn scenario_of(
     let head = shell("head", head_value, errors);
     let impactor = shell("impactor", impactor_value, errors);
     let contact = contact_value.and_then(|member| {
-        let parameters: ContactParameters = typed(&member, &path("contact"))
+        let parameters: ContactParameters = typed(member, &path("contact"))
             .map_err(|e| errors.push(e))
             .ok()?;
         parameters.to_contact().map_err(|e| errors.extend(e)).ok()
