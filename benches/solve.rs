@@ -5,6 +5,8 @@
 //! `impact/256+sensitivities` with the sensitivities block as well.
 //! `parse`: one POST /impact body (the first reference case) to its validated computation:
 //! the JSON parse, the check against the published schema and the domain's rules.
+//! `serialize/256`: the answer of `impact/256` to the exact bytes of its 200 body, as the
+//! service writes it (`head_impact::api::pool::answer_of`'s encoding).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use head_impact::contract::{Contract, ImpactRequest, Limits};
@@ -72,6 +74,11 @@ fn solve(c: &mut Criterion) {
         b.iter(|| {
             ImpactRequest::from_json_slice(black_box(&body), &contract.validator).expect("valid")
         })
+    });
+
+    let response = head_impact::service::impact(&request(256)).expect("solves");
+    c.bench_function("serialize/256", |b| {
+        b.iter(|| black_box(&response).to_json().expect("serializes"))
     });
 }
 

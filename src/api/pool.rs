@@ -93,11 +93,9 @@ async fn solver_permit(
 /// The answer cannot be serialized (a bug).
 pub fn answer_of(result: Result<ImpactResponse, SolveError>) -> Result<Answer, InternalError> {
     match result {
-        Ok(response) => serde_json::to_vec(&response)
-            .map(|mut body| {
-                // The cache weighs bodies by length: a Vec's spare capacity (up to half of it
-                // after doubling) would be memory it does not count.
-                body.shrink_to_fit();
+        Ok(response) => response
+            .to_json()
+            .map(|body| {
                 Answer::Solved(Arc::new(Solved {
                     response,
                     body: body.into(),

@@ -40,6 +40,24 @@ pub struct ImpactResponse {
     pub sensitivities: Option<Sensitivities>,
 }
 
+impl ImpactResponse {
+    /// The answer as JSON, the exact bytes of a 200 body, without spare capacity.
+    ///
+    /// The buffer is sized once for the history (a number takes at most 25 bytes with its
+    /// comma) and the rest, instead of doubling from 128 bytes through eight copies.
+    ///
+    /// # Errors
+    /// The answer cannot be serialized (a bug).
+    pub fn to_json(&self) -> serde_json::Result<Vec<u8>> {
+        let numbers = self.history.time.len() + self.history.force.len();
+        let mut body = Vec::with_capacity(4096 + 25 * numbers);
+        serde_json::to_writer(&mut body, self)?;
+        // The cache weighs bodies by length: spare capacity would be memory it does not count.
+        body.shrink_to_fit();
+        Ok(body)
+    }
+}
+
 /// The derivative of one figure y with respect to one request field x, and its elasticity.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Sensitivity {

@@ -18,7 +18,7 @@ use crate::solver::{self, SolveError};
 pub fn solve_body(body: &[u8], contract: &Contract) -> Result<Vec<u8>, Problem> {
     let request = ImpactRequest::from_json_slice(body, &contract.validator)?;
     let response = impact(&request)?;
-    serde_json::to_vec(&response).map_err(|e| {
+    response.to_json().map_err(|e| {
         tracing::error!(error = %e, "cannot serialize the answer");
         Problem::internal()
     })
