@@ -203,13 +203,14 @@ fn ndjson_answer(lines: mpsc::Receiver<Vec<u8>>) -> Response {
 
 /// The JSON array of the reports, in order.
 pub fn json_array(reports: &[ItemReport]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(reports.len() * 12 * 1024 + 2);
+    let length: usize = reports.iter().map(|r| r.json_len_hint() + 1).sum();
+    let mut out = Vec::with_capacity(length + 2);
     out.push(b'[');
     for (i, report) in reports.iter().enumerate() {
         if i > 0 {
             out.push(b',');
         }
-        out.extend_from_slice(&report.to_json());
+        report.write_json(&mut out);
     }
     out.push(b']');
     out

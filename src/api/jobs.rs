@@ -50,25 +50,43 @@ pub struct ItemReport {
 impl ItemReport {
     /// `{"index":i,"result":<the /impact body>}` or `{"index":i,"problem":<problem>}`.
     pub fn to_json(&self) -> Vec<u8> {
-        let mut out = Vec::with_capacity(64);
-        out.extend_from_slice(format!("{{\"index\":{},", self.index).as_bytes());
+        let mut out = Vec::with_capacity(self.json_len_hint());
+        self.write_json(&mut out);
+        out
+    }
+
+    /// [`Self::to_json`] appended to `out`: the 12 KB body of a solved item is copied once,
+    /// straight into the answer.
+    pub fn write_json(&self, out: &mut Vec<u8>) {
+        out.extend_from_slice(b"{\"index\":");
+        out.extend_from_slice(self.index.to_string().as_bytes());
         match &self.answer {
             ItemAnswer::Solved(solved) => {
-                out.extend_from_slice(b"\"result\":");
+                out.extend_from_slice(b",\"result\":");
                 out.extend_from_slice(&solved.body);
             }
             ItemAnswer::Failed(problem) => {
-                out.extend_from_slice(b"\"problem\":");
-                out.extend_from_slice(&problem.to_json());
+                out.extend_from_slice(b",\"problem\":");
+                serde_json::to_writer(&mut *out, problem).expect("a problem serializes");
             }
         }
         out.push(b'}');
-        out
+    }
+
+    /// The length of [`Self::to_json`], exact for a solved item (a problem is estimated).
+    pub fn json_len_hint(&self) -> usize {
+        let index_digits = self.index.checked_ilog10().unwrap_or(0) as usize + 1;
+        let answer = match &self.answer {
+            ItemAnswer::Solved(solved) => solved.body.len(),
+            ItemAnswer::Failed(_) => 512,
+        };
+        r#"{"index":,"result":}"#.len() + index_digits + answer
     }
 
     /// [`Self::to_json`] and a line ending: one line of an ndjson answer.
     pub fn to_line(&self) -> Vec<u8> {
-        let mut line = self.to_json();
+        let mut line = Vec::with_capacity(self.json_len_hint() + 1);
+        self.write_json(&mut line);
         line.push(b'\n');
         line
     }
@@ -309,5 +327,56 @@ impl TierOfAll {
     /// The tier of all the reports added.
     pub fn tier(self) -> Tier {
         self.0.unwrap_or(Tier::Miss)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contract::{Contract, ImpactRequest, Limits};
+    use serde_json::Value;
+
+    fn solved(index: usize) -> ItemReport {
+        let cases: Value =
+            serde_json::from_str(include_str!("../../tests/data/impact_cases.json")).unwrap();
+        let body = cases["cases"][0]["request"].to_string();
+        let contract = Contract::new(Limits::default());
+        let request = ImpactRequest::from_json_slice(body.as_bytes(), &contract.validator).unwrap();
+        let response = crate::service::impact(&request).unwrap();
+        let body = response.to_json().unwrap().into();
+        ItemReport {
+            index,
+            answer: ItemAnswer::Solved(Arc::new(Solved { response, body })),
+            cache: Tier::Miss,
+        }
+    }
+
+    #[test]
+    fn a_report_is_written_at_its_announced_length_with_the_body_unchanged() {
+        let report = solved(0);
+        let ItemAnswer::Solved(answer) = &report.answer else {
+            unreachable!()
+        };
+        let body: Value = serde_json::from_slice(&answer.body).unwrap();
+        for index in [0, 7, 10, 399, 12345] {
+            let report = ItemReport {
+                index,
+                ..report.clone()
+            };
+            let json = report.to_json();
+            assert_eq!(json.len(), report.json_len_hint(), "index {index}");
+            let value: Value = serde_json::from_slice(&json).unwrap();
+            assert_eq!(value["index"], index);
+            assert_eq!(value["result"], body);
+            assert_eq!(report.to_line(), [json, b"\n".to_vec()].concat());
+        }
+        let failed = ItemReport {
+            index: 3,
+            answer: ItemAnswer::Failed(Problem::internal()),
+            cache: Tier::Miss,
+        };
+        let value: Value = serde_json::from_slice(&failed.to_json()).unwrap();
+        assert_eq!(value["index"], 3);
+        assert_eq!(value["problem"]["status"], 500);
     }
 }
