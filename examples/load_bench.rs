@@ -7,7 +7,9 @@
 //! workers sends one request at a time on its own keep-alive connection for SECONDS seconds.
 //! `batch` posts POST /impact/batch requests of 400 distinct items each. `inprocess` needs no
 //! server (URL is ignored): it times `head_impact::service::impact` on distinct-velocity
-//! requests, one thread, the work each uncached POST /impact does besides HTTP and JSON.
+//! requests, the work each uncached POST /impact does besides HTTP and JSON, on CONNECTIONS
+//! threads at once (1: the other cores idle; one a core: every core busy, as in a loaded
+//! server).
 //! Prints one Markdown table row: scenario, requests/s (items/s for batch), p50 and p99
 //! latency (ms), errors; then a line `completed N` (requests, or batch items).
 
@@ -37,7 +39,7 @@ async fn main() {
     let connections: usize = args[4].parse().expect("CONNECTIONS");
     let template = Arc::new(body_template());
     if scenario == "inprocess" {
-        in_process(&template, seconds);
+        in_process(&template, seconds, connections.max(1));
         return;
     }
     let cached_body = Arc::new(template.replace("\"VELOCITY\"", "3.0"));
@@ -125,21 +127,27 @@ async fn main() {
     };
     let per_request = if scenario == "batch" { BATCH_ITEMS } else { 1 };
     let completed = latencies.len() as u64 * per_request;
-    println!(
-        "| {scenario} | {:.0} | {:.3} | {:.3} | {} |",
+    report(&format!(
+        "| {scenario} | {:.0} | {:.3} | {:.3} | {} |\ncompleted {completed}\n",
         completed as f64 / elapsed,
         quantile(0.50),
         quantile(0.99),
         errors.load(Ordering::Relaxed)
-    );
-    println!("completed {completed}");
+    ));
+}
+
+/// Prints `lines` in one write: a reader that takes the first line and closes the pipe
+/// (`| head -1`) must not make a second write fail.
+fn report(lines: &str) {
+    use std::io::Write;
+    let _ = std::io::stdout().lock().write_all(lines.as_bytes());
 }
 
 /// Items of one `batch` request.
 const BATCH_ITEMS: u64 = 400;
 
 /// `inprocess`: service::impact on distinct requests for SECONDS, one thread.
-fn in_process(template: &str, seconds: f64) {
+fn in_process(template: &str, seconds: f64, threads: usize) {
     use head_impact::contract::{Contract, ImpactRequest, Limits};
     let contract = Contract::new(Limits::default());
     let cases: Vec<_> = (0..1000)
@@ -148,24 +156,41 @@ fn in_process(template: &str, seconds: f64) {
             ImpactRequest::from_json_slice(body.as_bytes(), &contract.validator).expect("valid")
         })
         .collect();
-    let mut latencies = Vec::new();
     let deadline = Instant::now() + Duration::from_secs_f64(seconds);
     let started = Instant::now();
-    while Instant::now() < deadline {
-        for case in &cases {
-            let t = Instant::now();
-            std::hint::black_box(head_impact::service::impact(std::hint::black_box(case)).ok());
-            latencies.push(t.elapsed().as_nanos() as u64);
-        }
-    }
+    // Each thread times its own solves; several at once show the cost with every core busy,
+    // as it is inside a loaded server.
+    let mut latencies: Vec<u64> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut latencies = Vec::new();
+                    while Instant::now() < deadline {
+                        for case in &cases {
+                            let t = Instant::now();
+                            std::hint::black_box(
+                                head_impact::service::impact(std::hint::black_box(case)).ok(),
+                            );
+                            latencies.push(t.elapsed().as_nanos() as u64);
+                        }
+                    }
+                    latencies
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().expect("a timing thread"))
+            .collect()
+    });
     let elapsed = started.elapsed().as_secs_f64();
     latencies.sort_unstable();
     let at = |q: f64| latencies[((latencies.len() - 1) as f64 * q).round() as usize] as f64 / 1e6;
-    println!(
-        "| inprocess | {:.0} | {:.3} | {:.3} | 0 |",
+    report(&format!(
+        "| inprocess | {:.0} | {:.3} | {:.3} | 0 |\ncompleted {}\n",
         latencies.len() as f64 / elapsed,
         at(0.5),
-        at(0.99)
-    );
-    println!("completed {}", latencies.len());
+        at(0.99),
+        latencies.len()
+    ));
 }

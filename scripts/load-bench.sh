@@ -12,7 +12,9 @@
 #   batch     POST /impact/batch with 400 distinct items a request
 # then the ratios to /health, and the server's own CPU time (utime + stime of its process,
 # from /proc/PID/stat) per uncached request and per batch item, against the median time of
-# the same computation in-process (`inprocess`: service::impact, one thread, no HTTP/JSON).
+# the same computation in-process (`inprocess`: service::impact, no HTTP/JSON), timed on one
+# thread (the issue's measure) and on one thread a core at once (every core busy, as inside
+# the loaded server; on this shared VM busy cores slow each other's solves by 1.0 to 1.5x).
 # The same closed-loop generator drives all three, so the ratios compare like with like.
 # If `oha` is on PATH (cargo install oha --locked), it also measures health and cached.
 set -euo pipefail
@@ -51,6 +53,8 @@ for scenario in health cached distinct batch; do
 done
 inprocess=$("$bench_bin" "$url" inprocess "$seconds" 1 | head -1)
 echo "$inprocess"
+inprocess_busy=$("$bench_bin" "$url" inprocess "$seconds" "$(nproc)" | head -1)
+echo "${inprocess_busy/inprocess/inprocess, $(nproc) threads}"
 rate() { echo "$1" | awk -F'|' '{gsub(/ /,"",$3); print $3}'; }
 h=$(rate "${rows[0]}"); c=$(rate "${rows[1]}"); d=$(rate "${rows[2]}")
 echo
@@ -59,10 +63,11 @@ awk -v h="$h" -v c="$c" -v d="$d" 'BEGIN {
   printf "distinct / health = %.2f (target >= 0.30) %s\n", d/h, (d/h >= 0.30 ? "ok" : "MISSED");
 }'
 p50_us=$(echo "$inprocess" | awk -F'|' '{gsub(/ /,"",$4); print $4 * 1000}')
+busy_us=$(echo "$inprocess_busy" | awk -F'|' '{gsub(/ /,"",$4); print $4 * 1000}')
 echo
-awk -v d="${cpu_per[distinct]}" -v b="${cpu_per[batch]}" -v p="$p50_us" 'BEGIN {
-  printf "server CPU per uncached POST /impact = %.1f us = %.2f x in-process impact (%.1f us median; target <= 1.5)\n", d, d/p, p;
-  printf "server CPU per batch item            = %.1f us = %.2f x in-process impact (target <= 1.3)\n", b, b/p;
+awk -v d="${cpu_per[distinct]}" -v b="${cpu_per[batch]}" -v p="$p50_us" -v q="$busy_us" 'BEGIN {
+  printf "server CPU per uncached POST /impact = %.1f us = %.2f x in-process impact (%.1f us median, one thread; target <= 1.5), %.2f x with every core busy (%.1f us)\n", d, d/p, p, d/q, q;
+  printf "server CPU per batch item            = %.1f us = %.2f x in-process impact (target <= 1.3), %.2f x with every core busy\n", b, b/p, b/q;
 }'
 
 if command -v oha >/dev/null 2>&1; then
