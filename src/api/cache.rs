@@ -14,6 +14,7 @@ use axum::response::Response;
 use bytes::Bytes;
 use moka::future::Cache;
 use std::future::Future;
+use std::hash::{BuildHasher, Hash, Hasher};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -135,10 +136,12 @@ pub struct InternalError(pub String);
 /// Bounded, weighed, optionally expiring cache with in-flight de-duplication.
 #[derive(Clone)]
 pub struct ResponseCache {
-    cache: Cache<Arc<ImpactCase>, Answer, KeyHasher>,
+    cache: Cache<Hashed<Arc<ImpactCase>>, Answer, KeyHasher>,
     /// Small request bodies already parsed, by their exact bytes: a repeated body skips the
     /// JSON parse and validation (equal bytes always give the same request).
-    bodies: Cache<Bytes, Arc<ImpactCase>, KeyHasher>,
+    bodies: Cache<Hashed<Bytes>, Arc<ImpactCase>, KeyHasher>,
+    /// The seed of the keys' own hashes ([`Hashed`]).
+    seed: KeyHasher,
     capacity: u64,
     /// The shared tier behind memory, if configured.
     redis: Option<RedisTier>,
@@ -148,6 +151,41 @@ pub struct ResponseCache {
 /// request numbers, so a predictable hash would let requests collide on purpose); hashing the
 /// 21 or so words of a key with SipHash cost more than looking it up.
 type KeyHasher = foldhash::fast::RandomState;
+
+/// A key with its hash, computed once when the key is made.
+///
+/// moka's table hashes every key again whenever it grows or sheds the tombstones of evicted
+/// entries, which under a stream of distinct requests is all the time: hashing each request's
+/// 21 words (or a body's bytes) there, through a pointer to each, was 5 % of the server's CPU.
+/// The table hashes this one word instead, held in the key itself.
+#[derive(Debug, Clone)]
+struct Hashed<K> {
+    hash: u64,
+    key: K,
+}
+
+impl<K: Hash> Hashed<K> {
+    fn new(key: K, seed: &KeyHasher) -> Self {
+        Self {
+            hash: seed.hash_one(&key),
+            key,
+        }
+    }
+}
+
+impl<K: PartialEq> PartialEq for Hashed<K> {
+    fn eq(&self, other: &Self) -> bool {
+        self.hash == other.hash && self.key == other.key
+    }
+}
+
+impl<K: Eq> Eq for Hashed<K> {}
+
+impl<K> Hash for Hashed<K> {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        state.write_u64(self.hash);
+    }
+}
 
 /// Bodies up to this size are remembered by their bytes.
 pub const REMEMBERED_BODY_BYTES: usize = 16 * 1024;
@@ -190,10 +228,11 @@ impl ResponseCache {
         let bodies_budget = max_bytes / 16;
         let mut builder = Cache::builder()
             .max_capacity(max_bytes - bodies_budget)
-            .weigher(|k: &Arc<ImpactCase>, v: &Answer| weight(k, v));
+            .weigher(|k: &Hashed<Arc<ImpactCase>>, v: &Answer| weight(&k.key, v));
         let mut bodies = Cache::builder().max_capacity(bodies_budget).weigher(
-            |body: &Bytes, key: &Arc<ImpactCase>| {
-                u32::try_from(body.len() + weight(key, &Answer::Refused(Arc::from(""))) as usize)
+            |body: &Hashed<Bytes>, key: &Arc<ImpactCase>| {
+                let body = body.key.len();
+                u32::try_from(body + weight(key, &Answer::Refused(Arc::from(""))) as usize)
                     .unwrap_or(u32::MAX)
             },
         );
@@ -204,6 +243,7 @@ impl ResponseCache {
         Self {
             cache: builder.build_with_hasher(KeyHasher::default()),
             bodies: bodies.build_with_hasher(KeyHasher::default()),
+            seed: KeyHasher::default(),
             capacity: max_bytes,
             redis: None,
         }
@@ -219,7 +259,9 @@ impl ResponseCache {
         if body.len() > REMEMBERED_BODY_BYTES {
             return None;
         }
-        self.bodies.get(body).await
+        self.bodies
+            .get(&Hashed::new(body.clone(), &self.seed))
+            .await
     }
 
     /// Remembers that `body` parses into `request` (small bodies only).
@@ -227,9 +269,8 @@ impl ResponseCache {
         if body.len() <= REMEMBERED_BODY_BYTES {
             // A copy: the body may be a slice of the connection's read buffer, which it would
             // keep alive whole.
-            self.bodies
-                .insert(Bytes::copy_from_slice(&body), request)
-                .await;
+            let body = Hashed::new(Bytes::copy_from_slice(&body), &self.seed);
+            self.bodies.insert(body, request).await;
         }
     }
 
@@ -249,11 +290,12 @@ impl ResponseCache {
     where
         F: Future<Output = Result<Answer, InternalError>>,
     {
+        let key = Hashed::new(key, &self.seed);
         if let Some(answer) = self.cache.get(&key).await {
             return Ok((answer, Tier::Memory));
         }
         let from_redis = std::sync::atomic::AtomicBool::new(false);
-        let lookup_key = key.clone();
+        let lookup_key = key.key.clone();
         let entry = self
             .cache
             .entry(key)
@@ -285,7 +327,8 @@ impl ResponseCache {
     pub async fn get_many(&self, keys: &[Arc<ImpactCase>]) -> Vec<Option<(Answer, Tier)>> {
         let mut found = Vec::with_capacity(keys.len());
         for key in keys {
-            found.push(self.cache.get(key).await.map(|a| (a, Tier::Memory)));
+            let key = Hashed::new(key.clone(), &self.seed);
+            found.push(self.cache.get(&key).await.map(|a| (a, Tier::Memory)));
         }
         let Some(redis) = &self.redis else {
             return found;
@@ -297,17 +340,12 @@ impl ResponseCache {
         let cases: Vec<&ImpactCase> = missing.iter().map(|&i| keys[i].as_ref()).collect();
         for (i, value) in missing.into_iter().zip(redis.get_many(&cases).await) {
             if let Some(answer) = redis_answer(redis, value).await {
-                self.cache.insert(keys[i].clone(), answer.clone()).await;
+                let key = Hashed::new(keys[i].clone(), &self.seed);
+                self.cache.insert(key, answer.clone()).await;
                 found[i] = Some((answer, Tier::Redis));
             }
         }
         found
-    }
-
-    /// The cached answer for `key` in memory, if any (no Redis, no computation, no waiting
-    /// for one in flight).
-    pub async fn get(&self, key: &ImpactCase) -> Option<Answer> {
-        self.cache.get(key).await
     }
 
     /// Stores `answer` for `key` (for callers that computed it themselves, such as a batch),
@@ -316,7 +354,9 @@ impl ResponseCache {
         if let Some(redis) = &self.redis {
             redis.put(&key, || encode(&answer));
         }
-        self.cache.insert(key, answer).await;
+        self.cache
+            .insert(Hashed::new(key, &self.seed), answer)
+            .await;
     }
 
     /// Entries, weighted size and capacity, after applying pending evictions.
@@ -342,6 +382,45 @@ mod tests {
         let body = cases["cases"][0]["request"].to_string();
         let contract = Contract::new(Limits::default());
         ImpactRequest::from_json_slice(body.as_bytes(), &contract.validator).unwrap()
+    }
+
+    #[test]
+    fn equal_requests_made_apart_are_one_key_and_other_requests_another() {
+        let seed = KeyHasher::default();
+        let one = Hashed::new(Arc::new(reference_case()), &seed);
+        let again = Hashed::new(Arc::new(reference_case()), &seed);
+        assert!(!Arc::ptr_eq(&one.key, &again.key));
+        assert_eq!(one, again);
+        let table = KeyHasher::default();
+        assert_eq!(table.hash_one(&one), table.hash_one(&again));
+        let other = Hashed::new(Arc::new(reference_case().with_sensitivities(true)), &seed);
+        assert_ne!(one, other);
+        assert_ne!(one.hash, other.hash);
+    }
+
+    #[tokio::test]
+    async fn an_answer_is_found_again_by_an_equal_request_and_its_body_by_equal_bytes() {
+        let cache = ResponseCache::new(1 << 20, None);
+        let request = Arc::new(reference_case());
+        let computed = cache
+            .get_or_compute(request.clone(), async {
+                Ok(Answer::Refused(Arc::from("for the test")))
+            })
+            .await
+            .unwrap();
+        assert!(matches!(computed.1, Tier::Miss));
+        let again = cache
+            .get_or_compute(Arc::new(reference_case()), async {
+                Err(InternalError("must not be computed twice".into()))
+            })
+            .await
+            .unwrap();
+        assert!(matches!(again, (Answer::Refused(_), Tier::Memory)));
+        let body = Bytes::from_static(b"{\"the\": \"body\"}");
+        assert!(cache.parsed(&body).await.is_none());
+        cache.remember(body.clone(), request.clone()).await;
+        let found = cache.parsed(&Bytes::copy_from_slice(&body)).await.unwrap();
+        assert_eq!(*found, *request);
     }
 
     #[test]
