@@ -24,10 +24,9 @@ const MAX_ENTRY_ERRORS: usize = 20;
 /// The schemas of the request types, by component name, and the same schemas compiled for the
 /// walk.
 ///
-/// The walk reads a dozen keywords of every schema it passes; looked up by name in the JSON
-/// form, on every request, those lookups took most of the time of validating an /impact
-/// request (24.7 us of it, against the solve's 66). [`Node`]s hold them as fields, read once
-/// here.
+/// The walk reads a dozen keywords of every schema it passes. Looked up by name in the JSON
+/// form on every request, they took most of the 18 to 25 us that validating an /impact body
+/// cost (the solve takes 66 us); compiled into [`Node`]s, read once here, it costs 6 us.
 #[derive(Debug, Clone, Default)]
 pub struct Validator {
     schemas: Map<String, Value>,
