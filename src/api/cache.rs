@@ -222,7 +222,7 @@ fn weight(key: &ImpactCase, value: &Answer) -> u32 {
 }
 
 impl ResponseCache {
-    /// A cache holding at most `max_bytes` (see [`weight`]), entries living at most `ttl`;
+    /// A cache holding at most `max_bytes` (see `weight`), entries living at most `ttl`;
     /// a sixteenth of the budget goes to the parsed request bodies, the rest to the answers.
     pub fn new(max_bytes: u64, ttl: Option<Duration>) -> Self {
         let bodies_budget = max_bytes / 16;

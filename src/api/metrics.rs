@@ -2,7 +2,7 @@
 //! (version 0.0.4).
 //!
 //! The hot path is atomics only: counters are `prometheus_client` counters, and the latency
-//! histograms are [`AtomicHistogram`]s (one `fetch_add` per bucket hit and a compare-and-swap
+//! histograms are `AtomicHistogram`s (one `fetch_add` per bucket hit and a compare-and-swap
 //! on the sum) rather than `prometheus_client`'s histogram, which takes a mutex per
 //! observation. The per-request series live in one map under a read-write lock: a request
 //! takes the read lock (the write lock only the first time its route, method and status are

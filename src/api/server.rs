@@ -2,7 +2,7 @@
 //!
 //! Connections are served by hyper with a header-read timeout (`server.header_read_timeout_ms`,
 //! from a request's first byte), an idle timeout (`server.idle_timeout_ms`, before a request
-//! starts; see [`super::connection`]) and a cap on open connections (`server.max_connections`,
+//! starts; see `super::connection`) and a cap on open connections (`server.max_connections`,
 //! kept below the descriptor limit): clients that send nothing, or never finish their headers,
 //! are closed and cannot lock everyone out.
 

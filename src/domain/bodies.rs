@@ -127,7 +127,7 @@ impl Contact {
     /// # Errors
     /// One [`FieldError`] per violated rule: radius > 0, e0 > 0, e_inf >= e0, 0 < gamma <= 1,
     /// tau_eps > 0, all finite. (The bound radius <= the smaller shell radius is checked by
-    /// [`Scenario::new`], which knows the shells.)
+    /// `Scenario::new`, which knows the shells.)
     pub fn new(
         radius: f64,
         e0: f64,

@@ -196,7 +196,7 @@ pub fn force_history_svg(plot: &ForceHistoryPlot<'_>) -> Result<String, PlotErro
 
 /// The SVG plot of a sweep (the paper's Fig. 7 style): one force history per swept value, the
 /// legend naming the field and each value with its unit; values without an answer are listed
-/// in the legend as such. At most [`MAX_LEGEND_ENTRIES`] legend entries (the rest summed up).
+/// in the legend as such. At most `MAX_LEGEND_ENTRIES` legend entries (the rest summed up).
 ///
 /// # Errors
 /// Only if plotters fails to write to its string (a bug).

@@ -9,8 +9,8 @@
 //!
 //! The contact [0, T] (T = contact duration, or the search horizon if the contact does not
 //! end) is resampled at [`RESAMPLING`] equally spaced times; the exact piecewise-linear HIC of
-//! every [`GUESS_STRIDE`]-th of those samples (and the last) gives the windows, which
-//! [`super::smooth::refine_hic`] then refines on F(t)
+//! every `GUESS_STRIDE`-th of those samples (and the last) gives the windows, which
+//! [`crate::severity::smooth::refine_hic`] then refines on F(t)
 //! itself by the optimality condition a(t1) = a(t2) = 0.6 mean. GSI is the composite Simpson
 //! rule on the resampling (the integrand max(a, 0)^2.5 is smooth inside the contact), the peak
 //! is the solver's refined peak, and the 3 ms clip (defined only for contacts of 3 ms or more)

@@ -35,7 +35,7 @@
 //! the correlation is C_u's. The covariance interval u +- t_{0.975, n-p} sqrt(C_u,ii), mapped
 //! back, is where the search for the profile-likelihood interval starts: at each end the field
 //! is held and the other fitted fields re-fitted, until the cost has risen by t^2 s^2 / 2
-//! ([`profile_interval`]; these re-fits come on top of [`MAX_EVALUATIONS`], and all of one
+//! (`profile_interval`; these re-fits come on top of [`MAX_EVALUATIONS`], and all of one
 //! fit's together stop where the fit's evaluations reach twice it). Under 1 % noise,
 //! over 100 scenarios, the covariance intervals covered the truth for 77 to 95 % of the
 //! identifiable pairs depending on the test's seeds; the profile ones for 87 to 100 %

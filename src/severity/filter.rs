@@ -74,7 +74,7 @@ pub enum FilterError {
          mean step is {mean} s (allowed relative deviation {tolerance})"
     )]
     NonUniform {
-        /// Index k of the step time[k+1] - time[k].
+        /// Index k of the step `time[k+1] - time[k]`.
         index: usize,
         /// That step (s).
         step: f64,

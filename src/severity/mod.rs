@@ -69,7 +69,7 @@ pub enum PulseError {
         /// Index of the entry.
         index: usize,
     },
-    /// time[index] <= time[index - 1].
+    /// `time[index] <= time[index - 1]`.
     #[error("must be strictly increasing: entry {index} ({value} s) is not greater than the one before ({previous} s)")]
     NotIncreasing {
         /// Index of the offending entry.

@@ -3,7 +3,7 @@
 //! # Method
 //!
 //! F(t) = (E0 / Omega) G(Omega t; theta), where theta = (b1, b2, w1, w2, V01, V02, gamma, xi,
-//! A = tau_eps Omega) are the coefficients of the scaled transform ([`super::transform`]) and
+//! A = tau_eps Omega) are the coefficients of the scaled transform (`super::transform`) and
 //!
 //! ```text
 //! G(tau) = sum_k w_k Re(R_k e^{q_k tau}) + sum_j c_j e^{-s_j tau},   R_k = M(q_k) / D_q(q_k)
@@ -17,8 +17,8 @@
 //!   the total derivative including the motion of the pole;
 //! - the cut rule's nodes x_j = ln s_j are kept and its weights c_j = w_j h(x_j; theta)
 //!   differentiated: dc_j = c_j dh / h with h, the cut density, in dual arithmetic; a window's
-//!   nodes (a zero at the lip, [`Window`]) have their own derivatives, which move with the
-//!   zero ([`Coefficients::window_derivative`]);
+//!   nodes (a zero at the lip, `Window`) have their own derivatives, which move with the
+//!   zero (`Coefficients::window_derivative`);
 //! - theta, Omega and E0 depend on the request fields through the derived quantities
 //!   ([`crate::domain::Derived`]); their tangents come from the same formulas in dual
 //!   arithmetic, and the chain rule combines:

@@ -28,9 +28,9 @@
 //! ```
 //!
 //! The computation runs in scaled time tau = Omega t, Omega = sqrt(Winf_1 + Winf_2)
-//! (see [`transform`]); the zeros are counted by the argument principle and located by Newton's
-//! method ([`roots`]); the cut integral is an adaptive Gauss-Kronrod rule in ln s whose nodes
-//! serve every time point ([`quadrature`]). For gamma = 1 there is no cut and the force is an
+//! (see `transform`); the zeros are counted by the argument principle and located by Newton's
+//! method (`roots`); the cut integral is an adaptive Gauss-Kronrod rule in ln s whose nodes
+//! serve every time point (`quadrature`). For gamma = 1 there is no cut and the force is an
 //! exact sum of exponentials over the roots of a quartic.
 //!
 //! The contact ends at the first zero of F after t = 0 (F = 0 afterwards); it is sought up to
