@@ -165,6 +165,17 @@ fn start_binary_logging(format: &str) -> (std::process::Child, String) {
     start_binary_with(&[("HEAD_IMPACT_LOG__FORMAT", format)])
 }
 
+/// An answer of POST /impact, read to its end as JSON, its forces counted but not converted.
+#[derive(serde::Deserialize)]
+struct Answered {
+    history: AnsweredHistory,
+}
+
+#[derive(serde::Deserialize)]
+struct AnsweredHistory {
+    force: Vec<serde::de::IgnoredAny>,
+}
+
 #[derive(Default, Debug)]
 struct LoadTally {
     /// 200 answers read to their end and parsed.
@@ -198,7 +209,7 @@ fn sigterm_under_load_completes_every_accepted_request_and_exits_0() {
             runtime.spawn(async move {
                 let http = reqwest::Client::new();
                 for n in 0.. {
-                    // Distinct bodies of 4096 samples: each a solve of some milliseconds.
+                    // Distinct bodies of 4096 samples: each about 2 ms of the server's time.
                     let body = crate::common::edited_case(|r| {
                         r["impactor"]["velocity"] =
                             serde_json::json!(3.0 + (client * 100_000 + n) as f64 * 1e-7);
@@ -219,14 +230,12 @@ fn sigterm_under_load_completes_every_accepted_request_and_exits_0() {
                         continue;
                     };
                     let status = response.status();
+                    // Checked without building the numbers: a client that parsed each answer
+                    // whole kept the server waiting, and at SIGTERM sometimes no request was
+                    // in flight.
                     let whole = match response.bytes().await {
-                        Ok(bytes) => {
-                            serde_json::from_slice::<serde_json::Value>(&bytes).is_ok_and(|v| {
-                                v["history"]["force"]
-                                    .as_array()
-                                    .is_some_and(|f| f.len() == 4096)
-                            })
-                        }
+                        Ok(bytes) => serde_json::from_slice::<Answered>(&bytes)
+                            .is_ok_and(|a| a.history.force.len() == 4096),
                         Err(_) => false,
                     };
                     let mut t = tally.lock().unwrap();
