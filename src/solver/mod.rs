@@ -42,6 +42,7 @@ pub mod derivative;
 pub mod locus;
 pub(crate) mod quadrature;
 pub(crate) mod roots;
+pub(crate) mod simd;
 pub(crate) mod transform;
 
 use crate::domain::Scenario;
@@ -396,31 +397,10 @@ impl Solution {
         }
         let active = self.cut.s.partition_point(|&s| s * tau <= NEGLIGIBLE_DECAY);
         let (s, c) = (&self.cut.s[..active], &self.cut.c[..active]);
-        // Lane-wise partial sums so that the loop vectorises.
-        let mut value = [0.0f64; LANES];
-        let mut slope = [0.0f64; LANES];
-        let mut curvature = [0.0f64; LANES];
-        let whole = active - active % LANES;
-        for (s, c) in s[..whole]
-            .chunks_exact(LANES)
-            .zip(c[..whole].chunks_exact(LANES))
-        {
-            for lane in 0..LANES {
-                let e = c[lane] * decay(s[lane] * tau);
-                value[lane] += e;
-                slope[lane] -= e * s[lane];
-                curvature[lane] += e * s[lane] * s[lane];
-            }
-        }
-        for (&s, &c) in s[whole..].iter().zip(&c[whole..]) {
-            let e = c * decay(s * tau);
-            value[0] += e;
-            slope[0] -= e * s;
-            curvature[0] += e * s * s;
-        }
-        jet.value += value.iter().sum::<f64>();
-        jet.slope += slope.iter().sum::<f64>();
-        jet.curvature += curvature.iter().sum::<f64>();
+        let [value, slope, curvature] = simd::vectorised(CutJet { s, c, tau });
+        jet.value += value;
+        jet.slope += slope;
+        jet.curvature += curvature;
         jet
     }
 
@@ -438,20 +418,7 @@ impl Solution {
             total += c * -(-s * tau).exp_m1() / s;
         }
         let (s, c) = (&self.cut.s[small..], &self.cut.c[small..]);
-        let mut partial = [0.0f64; LANES];
-        let whole = s.len() - s.len() % LANES;
-        for (s, c) in s[..whole]
-            .chunks_exact(LANES)
-            .zip(c[..whole].chunks_exact(LANES))
-        {
-            for lane in 0..LANES {
-                partial[lane] += c[lane] * (1.0 - decay(s[lane] * tau)) / s[lane];
-            }
-        }
-        for (&s, &c) in s[whole..].iter().zip(&c[whole..]) {
-            partial[0] += c * (1.0 - decay(s * tau)) / s;
-        }
-        total + partial.iter().sum::<f64>()
+        total + simd::vectorised(CutIntegral { s, c, tau })
     }
 
     /// Integral of G over [from, to], 0 <= from <= to: the same sums as [`Self::integral`]
@@ -467,20 +434,7 @@ impl Solution {
             .s
             .partition_point(|&s| s * from <= NEGLIGIBLE_DECAY);
         let (s, c) = (&self.cut.s[..active], &self.cut.c[..active]);
-        let mut partial = [0.0f64; LANES];
-        let whole = active - active % LANES;
-        for (s, c) in s[..whole]
-            .chunks_exact(LANES)
-            .zip(c[..whole].chunks_exact(LANES))
-        {
-            for lane in 0..LANES {
-                partial[lane] += c[lane] / s[lane] * (decay(s[lane] * from) - decay(s[lane] * to));
-            }
-        }
-        for (&s, &c) in s[whole..].iter().zip(&c[whole..]) {
-            partial[0] += c / s * (decay(s * from) - decay(s * to));
-        }
-        total + partial.iter().sum::<f64>()
+        total + simd::vectorised(CutIntegralBetween { s, c, from, to })
     }
 
     /// G and G' at `from` and `to` and the integral of G over [from, to], 0 < from <= to: the
@@ -507,37 +461,12 @@ impl Solution {
             .s
             .partition_point(|&s| s * from <= NEGLIGIBLE_DECAY);
         let (s, c) = (&self.cut.s[..active], &self.cut.c[..active]);
-        let mut lanes = [[0.0f64; LANES]; 5];
-        let whole = active - active % LANES;
-        for (s, c) in s[..whole]
-            .chunks_exact(LANES)
-            .zip(c[..whole].chunks_exact(LANES))
-        {
-            for lane in 0..LANES {
-                let e_from = c[lane] * decay(s[lane] * from);
-                let e_to = c[lane] * decay(s[lane] * to);
-                lanes[0][lane] += e_from;
-                lanes[1][lane] -= e_from * s[lane];
-                lanes[2][lane] += e_to;
-                lanes[3][lane] -= e_to * s[lane];
-                lanes[4][lane] += (e_from - e_to) / s[lane];
-            }
-        }
-        for (&s, &c) in s[whole..].iter().zip(&c[whole..]) {
-            let e_from = c * decay(s * from);
-            let e_to = c * decay(s * to);
-            lanes[0][0] += e_from;
-            lanes[1][0] -= e_from * s;
-            lanes[2][0] += e_to;
-            lanes[3][0] -= e_to * s;
-            lanes[4][0] += (e_from - e_to) / s;
-        }
-        let sum = |k: usize| lanes[k].iter().sum::<f64>();
-        start.value += sum(0);
-        start.slope += sum(1);
-        end.value += sum(2);
-        end.slope += sum(3);
-        (start, end, total + sum(4))
+        let sums = simd::vectorised(CutWindow { s, c, from, to });
+        start.value += sums[0];
+        start.slope += sums[1];
+        end.value += sums[2];
+        end.slope += sums[3];
+        (start, end, total + sums[4])
     }
 
     /// Scaled force on the grid k * step, k = 0..count, by recurrences on the exponentials.
@@ -865,8 +794,110 @@ fn bracketed_newton(mut lo: f64, mut hi: f64, start: f64, f: impl Fn(f64) -> (f6
     x
 }
 
-/// Width of the partial sums in the grid walk.
+/// Width of the lane-wise partial sums over the cut's nodes.
 const LANES: usize = 8;
+
+simd::kernel! {
+    /// The cut's share of G, G' and G'' at tau: sum_j c_j e^{-s_j tau} (1, -s_j, s_j^2), in
+    /// lane-wise partial sums so that the loop vectorises.
+    CutJet<'a> { s: &'a [f64], c: &'a [f64], tau: f64 } -> [f64; 3] {
+        let mut value = [0.0f64; LANES];
+        let mut slope = [0.0f64; LANES];
+        let mut curvature = [0.0f64; LANES];
+        let whole = s.len() - s.len() % LANES;
+        for (s, c) in s[..whole]
+            .chunks_exact(LANES)
+            .zip(c[..whole].chunks_exact(LANES))
+        {
+            for lane in 0..LANES {
+                let e = c[lane] * decay(s[lane] * tau);
+                value[lane] += e;
+                slope[lane] -= e * s[lane];
+                curvature[lane] += e * s[lane] * s[lane];
+            }
+        }
+        for (&s, &c) in s[whole..].iter().zip(&c[whole..]) {
+            let e = c * decay(s * tau);
+            value[0] += e;
+            slope[0] -= e * s;
+            curvature[0] += e * s * s;
+        }
+        [value, slope, curvature].map(|lanes| lanes.iter().sum())
+    }
+}
+
+simd::kernel! {
+    /// sum_j c_j (1 - e^{-s_j tau}) / s_j, lane-wise.
+    CutIntegral<'a> { s: &'a [f64], c: &'a [f64], tau: f64 } -> f64 {
+        let mut partial = [0.0f64; LANES];
+        let whole = s.len() - s.len() % LANES;
+        for (s, c) in s[..whole]
+            .chunks_exact(LANES)
+            .zip(c[..whole].chunks_exact(LANES))
+        {
+            for lane in 0..LANES {
+                partial[lane] += c[lane] * (1.0 - decay(s[lane] * tau)) / s[lane];
+            }
+        }
+        for (&s, &c) in s[whole..].iter().zip(&c[whole..]) {
+            partial[0] += c * (1.0 - decay(s * tau)) / s;
+        }
+        partial.iter().sum()
+    }
+}
+
+simd::kernel! {
+    /// sum_j c_j (e^{-s_j from} - e^{-s_j to}) / s_j, lane-wise.
+    CutIntegralBetween<'a> { s: &'a [f64], c: &'a [f64], from: f64, to: f64 } -> f64 {
+        let mut partial = [0.0f64; LANES];
+        let whole = s.len() - s.len() % LANES;
+        for (s, c) in s[..whole]
+            .chunks_exact(LANES)
+            .zip(c[..whole].chunks_exact(LANES))
+        {
+            for lane in 0..LANES {
+                partial[lane] += c[lane] / s[lane] * (decay(s[lane] * from) - decay(s[lane] * to));
+            }
+        }
+        for (&s, &c) in s[whole..].iter().zip(&c[whole..]) {
+            partial[0] += c / s * (decay(s * from) - decay(s * to));
+        }
+        partial.iter().sum()
+    }
+}
+
+simd::kernel! {
+    /// The cut's G and G' at `from` and at `to`, and its integral between them, lane-wise: one
+    /// pass, the exponentials shared.
+    CutWindow<'a> { s: &'a [f64], c: &'a [f64], from: f64, to: f64 } -> [f64; 5] {
+        let mut lanes = [[0.0f64; LANES]; 5];
+        let whole = s.len() - s.len() % LANES;
+        for (s, c) in s[..whole]
+            .chunks_exact(LANES)
+            .zip(c[..whole].chunks_exact(LANES))
+        {
+            for lane in 0..LANES {
+                let e_from = c[lane] * decay(s[lane] * from);
+                let e_to = c[lane] * decay(s[lane] * to);
+                lanes[0][lane] += e_from;
+                lanes[1][lane] -= e_from * s[lane];
+                lanes[2][lane] += e_to;
+                lanes[3][lane] -= e_to * s[lane];
+                lanes[4][lane] += (e_from - e_to) / s[lane];
+            }
+        }
+        for (&s, &c) in s[whole..].iter().zip(&c[whole..]) {
+            let e_from = c * decay(s * from);
+            let e_to = c * decay(s * to);
+            lanes[0][0] += e_from;
+            lanes[1][0] -= e_from * s;
+            lanes[2][0] += e_to;
+            lanes[3][0] -= e_to * s;
+            lanes[4][0] += (e_from - e_to) / s;
+        }
+        lanes.map(|lanes| lanes.iter().sum())
+    }
+}
 
 /// Streams G(k step), k = 0..count, updating each exponential by one multiplication.
 struct GridWalk<'a> {
@@ -890,6 +921,7 @@ struct GridWalk<'a> {
 }
 
 /// f of each of `values`, in chunks of LANES, the last padded with zeros.
+#[inline(always)]
 fn chunked(values: &[f64], f: impl Fn(f64) -> f64) -> Vec<[f64; LANES]> {
     let mut chunks = vec![[0.0; LANES]; values.len().div_ceil(LANES)];
     for (out, &value) in chunks.as_flattened_mut().iter_mut().zip(values) {
@@ -904,6 +936,7 @@ const SERIES_TERMS: usize = 20;
 
 /// a_m = sum_j c_j (-s_j)^m / m!, so that sum_j c_j e^{-s_j tau} = sum_m a_m tau^m (LANES
 /// nodes side by side, so that the loop vectorises; the padding has c = 0).
+#[inline(always)]
 fn taylor_coefficients(s: &[f64], c: &[f64]) -> [f64; SERIES_TERMS] {
     let inverse: [f64; SERIES_TERMS] = std::array::from_fn(|m| 1.0 / (m + 1) as f64);
     let mut lanes = [[0.0; LANES]; SERIES_TERMS];
@@ -921,6 +954,7 @@ fn taylor_coefficients(s: &[f64], c: &[f64]) -> [f64; SERIES_TERMS] {
 
 /// sum_m series_m tau^m at tau = k step, k = 0..count, LANES times at once (Horner's rule
 /// is a chain of dependent steps; lanes side by side vectorise).
+#[inline(always)]
 fn series_on_grid(series: &[f64; SERIES_TERMS], step: f64, count: usize) -> Vec<f64> {
     let mut sums = vec![[0.0; LANES]; count.div_ceil(LANES)];
     for (chunk, lanes) in sums.iter_mut().enumerate() {
@@ -946,7 +980,12 @@ impl<'a> GridWalk<'a> {
             _ => 0,
         };
         let slow_sums = if slow > 0 {
-            series_on_grid(&taylor_coefficients(&s[..slow], &c[..slow]), step, count)
+            simd::vectorised(SlowSeries {
+                s: &s[..slow],
+                c: &c[..slow],
+                step,
+                count,
+            })
         } else {
             Vec::new()
         };
@@ -959,13 +998,39 @@ impl<'a> GridWalk<'a> {
                 .collect(),
             pole_ratio: solution.terms.iter().map(|t| (t.q * step).exp()).collect(),
             cut_power: chunked(&c[slow..], |c| c),
-            cut_ratio: chunked(&s[slow..], |s| decay(s * step)),
+            cut_ratio: simd::vectorised(ChunkedDecays {
+                s: &s[slow..],
+                step,
+            }),
             active: s.len() - slow,
             slow,
             slow_sums,
             k: 0,
             count,
             step,
+        }
+    }
+}
+
+simd::kernel! {
+    /// The slow nodes' sums on the grid k step, k = 0..count.
+    SlowSeries<'a> { s: &'a [f64], c: &'a [f64], step: f64, count: usize } -> Vec<f64> {
+        series_on_grid(&taylor_coefficients(s, c), step, count)
+    }
+}
+
+simd::kernel! {
+    /// e^{-s_j step} for each node, in chunks of LANES.
+    ChunkedDecays<'a> { s: &'a [f64], step: f64 } -> Vec<[f64; LANES]> {
+        chunked(s, |s| decay(s * step))
+    }
+}
+
+simd::kernel! {
+    /// Each term c_j e^{-s_j tau}, into `terms`.
+    FillTerms<'a> { terms: &'a mut [f64], s: &'a [f64], c: &'a [f64], tau: f64 } -> () {
+        for ((term, &s), &c) in terms.iter_mut().zip(s).zip(c) {
+            *term = c * decay(s * tau);
         }
     }
 }
@@ -984,9 +1049,12 @@ impl GridWalk<'_> {
         }
         let walked = self.slow..self.slow + self.active;
         let (s, c) = (&solution.cut.s[walked.clone()], &solution.cut.c[walked]);
-        for ((power, &s), &c) in self.cut_power.as_flattened_mut().iter_mut().zip(s).zip(c) {
-            *power = c * decay(s * tau);
-        }
+        simd::vectorised(FillTerms {
+            terms: self.cut_power.as_flattened_mut(),
+            s,
+            c,
+            tau,
+        });
     }
 }
 
@@ -1013,7 +1081,8 @@ impl Iterator for GridWalk<'_> {
             *power *= ratio;
         }
         let chunks = self.active.div_ceil(LANES);
-        let cut = sum_and_advance(&mut self.cut_power[..chunks], &self.cut_ratio[..chunks]);
+        let (power, ratio) = (&mut self.cut_power[..chunks], &self.cut_ratio[..chunks]);
+        let cut = simd::vectorised(SumAndAdvance { power, ratio });
         self.k += 1;
         Some(value + cut)
     }
@@ -1024,17 +1093,19 @@ impl Iterator for GridWalk<'_> {
     }
 }
 
-/// The sum of `power`, then each power times its ratio. (A function of its own: its
-/// arguments are known not to overlap, which the update's vectorisation needs.)
-fn sum_and_advance(power: &mut [[f64; LANES]], ratio: &[[f64; LANES]]) -> f64 {
-    // Independent partial sums: one running sum would serialise on the add latency.
-    let mut partial = [0.0f64; LANES];
-    for (power, ratio) in power.iter_mut().zip(ratio) {
-        let now = *power;
-        for lane in 0..LANES {
-            partial[lane] += now[lane];
+simd::kernel! {
+    /// The sum of `power`, then each power times its ratio. (A function of its own: its
+    /// arguments are known not to overlap, which the update's vectorisation needs.)
+    SumAndAdvance<'a> { power: &'a mut [[f64; LANES]], ratio: &'a [[f64; LANES]] } -> f64 {
+        // Independent partial sums: one running sum would serialise on the add latency.
+        let mut partial = [0.0f64; LANES];
+        for (power, ratio) in power.iter_mut().zip(ratio) {
+            let now = *power;
+            for lane in 0..LANES {
+                partial[lane] += now[lane];
+            }
+            *power = std::array::from_fn(|lane| now[lane] * ratio[lane]);
         }
-        *power = std::array::from_fn(|lane| now[lane] * ratio[lane]);
+        partial.iter().sum()
     }
-    partial.iter().sum()
 }

@@ -222,9 +222,11 @@ impl Transform {
 
     /// [`Self::cut_density_log`] at each of `x`, into `out`: one loop that vectorises.
     pub fn cut_density_log_many<const N: usize>(&self, x: &[f64; N], out: &mut [f64; N]) {
-        for (out, &x) in out.iter_mut().zip(x) {
-            *out = self.cut_density_log(x);
-        }
+        super::simd::vectorised(CutDensities {
+            transform: self,
+            x,
+            out,
+        });
     }
 
     /// The polynomial of the gamma = 1 case: f(q) = P(q)(1 + a q) + L(q)(1 + c q), numerator
@@ -262,6 +264,24 @@ impl Transform {
             n.pop();
         }
         (f, n)
+    }
+}
+
+/// The kernel of [`Transform::cut_density_log_many`] (see `simd`).
+struct CutDensities<'a, const N: usize> {
+    transform: &'a Transform,
+    x: &'a [f64; N],
+    out: &'a mut [f64; N],
+}
+
+impl<const N: usize> pulp::WithSimd for CutDensities<'_, N> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        for (out, &x) in self.out.iter_mut().zip(self.x) {
+            *out = self.transform.cut_density_log(x);
+        }
     }
 }
 
