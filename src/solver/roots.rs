@@ -334,11 +334,13 @@ pub(crate) fn fractional_zeros(transform: &Transform) -> Result<Zeros, SolveErro
     let top_pieces = (((u1 - u0) / 0.5).ceil() as usize).clamp(8, 2000);
     let (top, lip, on_cut) = top_edge(t, u0, u1, top_pieces)?;
     total += top;
+    // Inside the inner radius D stays within half of D(0) and |D / D'| is large: one piece,
+    // split only where the phase or the Newton distance asks for it.
     total += phase_change(
         t,
         Complex64::new(u0, PI),
         Complex64::new(u0, 0.0),
-        8,
+        1,
         None,
         None,
     )?;

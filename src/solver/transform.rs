@@ -163,6 +163,14 @@ impl Transform {
     /// D and dD/du at q = e^u, x = e^(gamma u): u's imaginary part selects the sheet.
     pub fn at_log(&self, u: Complex64) -> DValue {
         let r = u.re.exp();
+        if u.im == std::f64::consts::PI {
+            // The upper lip, where most of the counting contour runs: q = -r exactly (no
+            // rounded e^{i pi}) and q^g = r^g e^{i g pi} with its direction precomputed, which
+            // saves two sincos of the general point.
+            let power = (self.gamma * u.re).exp();
+            let x = Complex64::new(power * self.lip_cos, power * self.lip_sin);
+            return self.at(Complex64::new(-r, 0.0), r, x);
+        }
         let q = Complex64::from_polar(r, u.im);
         let x = (u * self.gamma).exp();
         self.at(q, r, x)
