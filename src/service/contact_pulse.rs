@@ -107,9 +107,13 @@ pub fn rigid_head_criteria(
     let end = summary.contact_duration.unwrap_or(summary.horizon);
     let scale = 1.0 / (head_mass * STANDARD_GRAVITY);
     let step = end / (RESAMPLING - 1) as f64;
+    let computed;
     let force = match resampled {
-        Some(force) if force.len() == RESAMPLING => force.to_vec(),
-        _ => solution.force_on_grid(step, RESAMPLING, summary.contact_duration),
+        Some(force) if force.len() == RESAMPLING => force,
+        _ => {
+            computed = solution.force_on_grid(step, RESAMPLING, summary.contact_duration);
+            &computed[..]
+        }
     };
     let time: Vec<f64> = (0..RESAMPLING)
         .map(|k| {
@@ -124,7 +128,7 @@ pub fn rigid_head_criteria(
     if acceleration.iter().any(|a| !a.is_finite()) {
         return Err(SolveError::NonFinite("rigid-head acceleration"));
     }
-    let pulse = Pulse::new(time, acceleration.clone())
+    let pulse = Pulse::new(time, acceleration)
         .map_err(|_| SolveError::NonFinite("rigid-head acceleration"))?;
     let guess = coarse(&pulse)?;
     let guess15 = crate::severity::hic(&guess, HIC15_LIMIT);
@@ -150,7 +154,7 @@ pub fn rigid_head_criteria(
     let criteria = Criteria {
         hic15,
         hic36,
-        gsi: simpson_gadd(step, &acceleration),
+        gsi: simpson_gadd(step, pulse.acceleration()),
         clip_3ms: crate::severity::clip::clip(
             pulse.time(),
             pulse.acceleration(),

@@ -125,7 +125,9 @@ fn panel(h: &Integrand<'_>, lo: f64, hi: f64) -> Panel {
         .sum();
     let raw = (kronrod - gauss).abs();
     let error = if spread > 0.0 && raw > 0.0 {
-        spread * (200.0 * raw / spread).powf(1.5).min(1.0)
+        // (200 raw / spread)^1.5, as x sqrt(x): powf was 2 % of impact/256.
+        let ratio = 200.0 * raw / spread;
+        spread * (ratio * ratio.sqrt()).min(1.0)
     } else {
         raw
     };

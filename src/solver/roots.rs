@@ -59,7 +59,8 @@ pub(crate) fn polynomial_roots(coefficients: &[f64]) -> Result<Vec<Complex64>, S
             let step = ratio / (Complex64::new(1.0, 0.0) - ratio * repulsion);
             if step.is_finite() {
                 z[i] -= step;
-                largest_step = largest_step.max(step.norm() / z[i].norm().max(f64::MIN_POSITIVE));
+                largest_step =
+                    largest_step.max(modulus(step) / modulus(z[i]).max(f64::MIN_POSITIVE));
             }
         }
         if largest_step < 1e-15 {
