@@ -797,105 +797,72 @@ fn bracketed_newton(mut lo: f64, mut hi: f64, start: f64, f: impl Fn(f64) -> (f6
 /// Width of the lane-wise partial sums over the cut's nodes.
 const LANES: usize = 8;
 
+/// sum_j term(s_j, c_j) over the cut's nodes, each of the K figures in LANES partial sums (one
+/// running sum would serialise on the add latency, and lanes vectorise); the remainder after
+/// the whole chunks goes into lane 0. The kernels below are this loop with their own term.
+#[inline(always)]
+fn lane_sums<const K: usize>(
+    s: &[f64],
+    c: &[f64],
+    term: impl Fn(f64, f64) -> [f64; K],
+) -> [f64; K] {
+    let mut lanes = [[0.0f64; LANES]; K];
+    let whole = s.len() - s.len() % LANES;
+    for (s, c) in s[..whole]
+        .chunks_exact(LANES)
+        .zip(c[..whole].chunks_exact(LANES))
+    {
+        for lane in 0..LANES {
+            let figures = term(s[lane], c[lane]);
+            for (sums, figure) in lanes.iter_mut().zip(figures) {
+                sums[lane] += figure;
+            }
+        }
+    }
+    for (&s, &c) in s[whole..].iter().zip(&c[whole..]) {
+        for (sums, figure) in lanes.iter_mut().zip(term(s, c)) {
+            sums[0] += figure;
+        }
+    }
+    lanes.map(|sums| sums.iter().sum())
+}
+
 simd::kernel! {
-    /// The cut's share of G, G' and G'' at tau: sum_j c_j e^{-s_j tau} (1, -s_j, s_j^2), in
-    /// lane-wise partial sums so that the loop vectorises.
+    /// The cut's share of G, G' and G'' at tau: sum_j c_j e^{-s_j tau} (1, -s_j, s_j^2).
     CutJet<'a> { s: &'a [f64], c: &'a [f64], tau: f64 } -> [f64; 3] {
-        let mut value = [0.0f64; LANES];
-        let mut slope = [0.0f64; LANES];
-        let mut curvature = [0.0f64; LANES];
-        let whole = s.len() - s.len() % LANES;
-        for (s, c) in s[..whole]
-            .chunks_exact(LANES)
-            .zip(c[..whole].chunks_exact(LANES))
-        {
-            for lane in 0..LANES {
-                let e = c[lane] * decay(s[lane] * tau);
-                value[lane] += e;
-                slope[lane] -= e * s[lane];
-                curvature[lane] += e * s[lane] * s[lane];
-            }
-        }
-        for (&s, &c) in s[whole..].iter().zip(&c[whole..]) {
+        lane_sums(s, c, |s, c| {
             let e = c * decay(s * tau);
-            value[0] += e;
-            slope[0] -= e * s;
-            curvature[0] += e * s * s;
-        }
-        [value, slope, curvature].map(|lanes| lanes.iter().sum())
+            [e, -(e * s), e * s * s]
+        })
     }
 }
 
 simd::kernel! {
-    /// sum_j c_j (1 - e^{-s_j tau}) / s_j, lane-wise.
+    /// sum_j c_j (1 - e^{-s_j tau}) / s_j.
     CutIntegral<'a> { s: &'a [f64], c: &'a [f64], tau: f64 } -> f64 {
-        let mut partial = [0.0f64; LANES];
-        let whole = s.len() - s.len() % LANES;
-        for (s, c) in s[..whole]
-            .chunks_exact(LANES)
-            .zip(c[..whole].chunks_exact(LANES))
-        {
-            for lane in 0..LANES {
-                partial[lane] += c[lane] * (1.0 - decay(s[lane] * tau)) / s[lane];
-            }
-        }
-        for (&s, &c) in s[whole..].iter().zip(&c[whole..]) {
-            partial[0] += c * (1.0 - decay(s * tau)) / s;
-        }
-        partial.iter().sum()
+        let [integral] = lane_sums(s, c, |s, c| [c * (1.0 - decay(s * tau)) / s]);
+        integral
     }
 }
 
 simd::kernel! {
-    /// sum_j c_j (e^{-s_j from} - e^{-s_j to}) / s_j, lane-wise.
+    /// sum_j c_j (e^{-s_j from} - e^{-s_j to}) / s_j.
     CutIntegralBetween<'a> { s: &'a [f64], c: &'a [f64], from: f64, to: f64 } -> f64 {
-        let mut partial = [0.0f64; LANES];
-        let whole = s.len() - s.len() % LANES;
-        for (s, c) in s[..whole]
-            .chunks_exact(LANES)
-            .zip(c[..whole].chunks_exact(LANES))
-        {
-            for lane in 0..LANES {
-                partial[lane] += c[lane] / s[lane] * (decay(s[lane] * from) - decay(s[lane] * to));
-            }
-        }
-        for (&s, &c) in s[whole..].iter().zip(&c[whole..]) {
-            partial[0] += c / s * (decay(s * from) - decay(s * to));
-        }
-        partial.iter().sum()
+        let [integral] =
+            lane_sums(s, c, |s, c| [c / s * (decay(s * from) - decay(s * to))]);
+        integral
     }
 }
 
 simd::kernel! {
-    /// The cut's G and G' at `from` and at `to`, and its integral between them, lane-wise: one
-    /// pass, the exponentials shared.
+    /// The cut's G and G' at `from` and at `to`, and its integral between them: one pass, the
+    /// exponentials shared.
     CutWindow<'a> { s: &'a [f64], c: &'a [f64], from: f64, to: f64 } -> [f64; 5] {
-        let mut lanes = [[0.0f64; LANES]; 5];
-        let whole = s.len() - s.len() % LANES;
-        for (s, c) in s[..whole]
-            .chunks_exact(LANES)
-            .zip(c[..whole].chunks_exact(LANES))
-        {
-            for lane in 0..LANES {
-                let e_from = c[lane] * decay(s[lane] * from);
-                let e_to = c[lane] * decay(s[lane] * to);
-                lanes[0][lane] += e_from;
-                lanes[1][lane] -= e_from * s[lane];
-                lanes[2][lane] += e_to;
-                lanes[3][lane] -= e_to * s[lane];
-                lanes[4][lane] += (e_from - e_to) / s[lane];
-            }
-        }
-        for (&s, &c) in s[whole..].iter().zip(&c[whole..]) {
+        lane_sums(s, c, |s, c| {
             let e_from = c * decay(s * from);
             let e_to = c * decay(s * to);
-            lanes[0][0] += e_from;
-            lanes[1][0] -= e_from * s;
-            lanes[2][0] += e_to;
-            lanes[3][0] -= e_to * s;
-            lanes[4][0] += (e_from - e_to) / s;
-        }
-        lanes.map(|lanes| lanes.iter().sum())
+            [e_from, -(e_from * s), e_to, -(e_to * s), (e_from - e_to) / s]
+        })
     }
 }
 
@@ -906,8 +873,7 @@ struct GridWalk<'a> {
     pole_ratio: Vec<Complex64>,
     /// The cut's terms c_j e^{-s_j k step} and their ratios e^{-s_j step}, LANES to a chunk
     /// (the last padded with zeros): whole arrays, so that the update vectorises.
-    cut_power: Vec<[f64; LANES]>,
-    cut_ratio: Vec<[f64; LANES]>,
+    cut: Vec<WalkChunk>,
     /// Nodes `slow..slow + active` are walked; the terms of the negligible ones above them
     /// are set to zero.
     active: usize,
@@ -918,6 +884,16 @@ struct GridWalk<'a> {
     k: usize,
     count: usize,
     step: f64,
+}
+
+/// LANES of the grid walk's cut terms c_j e^{-s_j k step} and their ratios e^{-s_j step}, side
+/// by side, so that the walk reads one stream (as two arrays, the walk's speed changed by a
+/// third with where the allocator placed them).
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(64))]
+struct WalkChunk {
+    power: [f64; LANES],
+    ratio: [f64; LANES],
 }
 
 /// f of each of `values`, in chunks of LANES, the last padded with zeros.
@@ -997,8 +973,8 @@ impl<'a> GridWalk<'a> {
                 .map(|t| t.residue * t.weight)
                 .collect(),
             pole_ratio: solution.terms.iter().map(|t| (t.q * step).exp()).collect(),
-            cut_power: chunked(&c[slow..], |c| c),
-            cut_ratio: simd::vectorised(ChunkedDecays {
+            cut: simd::vectorised(WalkChunks {
+                c: &c[slow..],
                 s: &s[slow..],
                 step,
             }),
@@ -1021,15 +997,21 @@ simd::kernel! {
 
 simd::kernel! {
     /// e^{-s_j step} for each node, in chunks of LANES.
-    ChunkedDecays<'a> { s: &'a [f64], step: f64 } -> Vec<[f64; LANES]> {
-        chunked(s, |s| decay(s * step))
+    WalkChunks<'a> { c: &'a [f64], s: &'a [f64], step: f64 } -> Vec<WalkChunk> {
+        let ratios = chunked(s, |s| decay(s * step));
+        chunked(c, |c| c)
+            .into_iter()
+            .zip(ratios)
+            .map(|(power, ratio)| WalkChunk { power, ratio })
+            .collect()
     }
 }
 
 simd::kernel! {
     /// Each term c_j e^{-s_j tau}, into `terms`.
-    FillTerms<'a> { terms: &'a mut [f64], s: &'a [f64], c: &'a [f64], tau: f64 } -> () {
-        for ((term, &s), &c) in terms.iter_mut().zip(s).zip(c) {
+    FillTerms<'a> { terms: &'a mut [WalkChunk], s: &'a [f64], c: &'a [f64], tau: f64 } -> () {
+        let slots = terms.iter_mut().flat_map(|chunk| chunk.power.iter_mut());
+        for ((term, &s), &c) in slots.zip(s).zip(c) {
             *term = c * decay(s * tau);
         }
     }
@@ -1050,7 +1032,7 @@ impl GridWalk<'_> {
         let walked = self.slow..self.slow + self.active;
         let (s, c) = (&solution.cut.s[walked.clone()], &solution.cut.c[walked]);
         simd::vectorised(FillTerms {
-            terms: self.cut_power.as_flattened_mut(),
+            terms: &mut self.cut,
             s,
             c,
             tau,
@@ -1070,7 +1052,7 @@ impl Iterator for GridWalk<'_> {
         while self.active > 0 && s[self.active - 1] * tau > NEGLIGIBLE_DECAY {
             self.active -= 1;
             // Zero rather than decay on: the term is negligible, and would turn subnormal.
-            self.cut_power[self.active / LANES][self.active % LANES] = 0.0;
+            self.cut[self.active / LANES].power[self.active % LANES] = 0.0;
         }
         if self.k > 0 && self.k % RESTART == 0 {
             self.restart(tau);
@@ -1081,8 +1063,9 @@ impl Iterator for GridWalk<'_> {
             *power *= ratio;
         }
         let chunks = self.active.div_ceil(LANES);
-        let (power, ratio) = (&mut self.cut_power[..chunks], &self.cut_ratio[..chunks]);
-        let cut = simd::vectorised(SumAndAdvance { power, ratio });
+        let cut = simd::vectorised(SumAndAdvance {
+            terms: &mut self.cut[..chunks],
+        });
         self.k += 1;
         Some(value + cut)
     }
@@ -1096,10 +1079,10 @@ impl Iterator for GridWalk<'_> {
 simd::kernel! {
     /// The sum of `power`, then each power times its ratio. (A function of its own: its
     /// arguments are known not to overlap, which the update's vectorisation needs.)
-    SumAndAdvance<'a> { power: &'a mut [[f64; LANES]], ratio: &'a [[f64; LANES]] } -> f64 {
+    SumAndAdvance<'a> { terms: &'a mut [WalkChunk] } -> f64 {
         // Independent partial sums: one running sum would serialise on the add latency.
         let mut partial = [0.0f64; LANES];
-        for (power, ratio) in power.iter_mut().zip(ratio) {
+        for WalkChunk { power, ratio } in terms.iter_mut() {
             let now = *power;
             for lane in 0..LANES {
                 partial[lane] += now[lane];
