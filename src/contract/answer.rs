@@ -44,7 +44,7 @@ impl ImpactResponse {
     /// The answer as JSON, the exact bytes of a 200 body, without spare capacity.
     ///
     /// The buffer is sized once for the history (a number takes at most 25 bytes with its
-    /// comma) and the rest, instead of doubling from 128 bytes through eight copies.
+    /// comma) and the rest, instead of doubling from 128 bytes through seven copies.
     ///
     /// # Errors
     /// The answer cannot be serialized (a bug).

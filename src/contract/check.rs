@@ -26,7 +26,8 @@ const MAX_ENTRY_ERRORS: usize = 20;
 ///
 /// The walk reads a dozen keywords of every schema it passes. Looked up by name in the JSON
 /// form on every request, they took most of the 18 to 25 us that validating an /impact body
-/// cost (the solve takes 66 us); compiled into `Node`s, read once here, it costs 6 us.
+/// cost (a third of the solve's time then); compiled into `Node`s, read once here, it costs
+/// 6 us.
 #[derive(Debug, Clone, Default)]
 pub struct Validator {
     schemas: Map<String, Value>,

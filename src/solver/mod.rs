@@ -871,8 +871,7 @@ struct GridWalk<'a> {
     solution: &'a Solution,
     pole_power: Vec<Complex64>,
     pole_ratio: Vec<Complex64>,
-    /// The cut's terms c_j e^{-s_j k step} and their ratios e^{-s_j step}, LANES to a chunk
-    /// (the last padded with zeros): whole arrays, so that the update vectorises.
+    /// The walked cut nodes' terms and ratios, LANES to a chunk (the last padded with zeros).
     cut: Vec<WalkChunk>,
     /// Nodes `slow..slow + active` are walked; the terms of the negligible ones above them
     /// are set to zero.
@@ -887,8 +886,7 @@ struct GridWalk<'a> {
 }
 
 /// LANES of the grid walk's cut terms c_j e^{-s_j k step} and their ratios e^{-s_j step}, side
-/// by side, so that the walk reads one stream (as two arrays, the walk's speed changed by a
-/// third with where the allocator placed them).
+/// by side: the walk reads one stream, and each lane array fills one cache line.
 #[derive(Debug, Clone, Copy, Default)]
 #[repr(C, align(64))]
 struct WalkChunk {
@@ -996,8 +994,10 @@ simd::kernel! {
 }
 
 simd::kernel! {
-    /// e^{-s_j step} for each node, in chunks of LANES.
+    /// The walk's chunks at k = 0: the terms c_j and their ratios e^{-s_j step}.
     WalkChunks<'a> { c: &'a [f64], s: &'a [f64], step: f64 } -> Vec<WalkChunk> {
+        // The ratios by `chunked`, whose loop vectorises (filling each chunk lane by lane
+        // made the summary's walk 1 us slower), then paired with the terms.
         let ratios = chunked(s, |s| decay(s * step));
         chunked(c, |c| c)
             .into_iter()
@@ -1077,8 +1077,7 @@ impl Iterator for GridWalk<'_> {
 }
 
 simd::kernel! {
-    /// The sum of `power`, then each power times its ratio. (A function of its own: its
-    /// arguments are known not to overlap, which the update's vectorisation needs.)
+    /// The sum of the terms, then each term times its ratio.
     SumAndAdvance<'a> { terms: &'a mut [WalkChunk] } -> f64 {
         // Independent partial sums: one running sum would serialise on the add latency.
         let mut partial = [0.0f64; LANES];

@@ -209,7 +209,7 @@ fn sigterm_under_load_completes_every_accepted_request_and_exits_0() {
             runtime.spawn(async move {
                 let http = reqwest::Client::new();
                 for n in 0.. {
-                    // Distinct bodies of 4096 samples: each about 2 ms of the server's time.
+                    // Distinct bodies of 4096 samples: each its own solve and a long answer.
                     let body = crate::common::edited_case(|r| {
                         r["impactor"]["velocity"] =
                             serde_json::json!(3.0 + (client * 100_000 + n) as f64 * 1e-7);
