@@ -293,6 +293,16 @@ impl Settings {
             n => n,
         }
     }
+
+    /// The server's blocking-pool threads: one per solver permit, and two for the work that
+    /// takes none (parsing large bodies, serializing sweeps, decoding Redis values). With
+    /// tokio's default bound (512) the pool grew to a dozen threads under the soak's mix, since
+    /// a finished solve frees its permit before its thread is idle again, and each thread took
+    /// a glibc heap arena of its own: the soak's peak RSS was 111 to 123 MiB, and 97 to 98 MiB
+    /// with this bound at two permits, for the same throughput (docs/hardening.md).
+    pub fn blocking_threads(&self) -> usize {
+        self.solver_concurrency() + 2
+    }
 }
 
 /// Checks the string values whose syntax serde would report without naming the key.

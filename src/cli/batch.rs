@@ -42,7 +42,7 @@ pub fn run(settings: &Settings, file: &Path) -> ExitCode {
             }
         }
     };
-    let runtime = match super::runtime() {
+    let runtime = match super::runtime(None) {
         Ok(rt) => rt,
         Err(code) => return code,
     };

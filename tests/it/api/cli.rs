@@ -384,3 +384,78 @@ fn text_logs_on_a_pipe_carry_no_colour_codes() {
     assert!(logs.contains("listening"), "{logs}");
     assert!(!logs.contains('\u{1b}'), "{logs}");
 }
+
+/// Threads of process `pid` now.
+fn thread_count(pid: u32) -> usize {
+    std::fs::read_dir(format!("/proc/{pid}/task"))
+        .unwrap()
+        .count()
+}
+
+/// The server's blocking pool is bounded by one thread per solver permit and two more
+/// (`Settings::blocking_threads`): without the bound, tokio let it grow to a dozen threads
+/// under mixed load, each with a heap arena of its own. Every client here sends bodies that
+/// are parsed on the pool without a permit and then solved on it with one, so an unbounded
+/// pool would start a thread for each of them.
+#[test]
+fn the_blocking_pool_stays_within_its_bound_under_concurrent_large_requests() {
+    const CLIENTS: usize = 12;
+    const REQUESTS: usize = 6;
+    let (mut server, bind) = start_binary_with(&[("HEAD_IMPACT_SOLVER__MAX_CONCURRENT", "1")]);
+    drop(server.stderr.take());
+    let pid = server.id();
+    let at_start = thread_count(pid);
+    let url = format!("http://{bind}/impact");
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let clients: Vec<_> = (0..CLIENTS)
+        .map(|client| {
+            let url = url.clone();
+            runtime.spawn(async move {
+                let http = reqwest::Client::new();
+                let mut answered = 0;
+                for n in 0..REQUESTS {
+                    // 8000 output times: a body of about 180 kB (parsed off the workers above
+                    // 64 KiB) and more than 1024 times (solved on the pool); distinct, so no
+                    // answer comes from the cache.
+                    let times: Vec<f64> = (1..=8000)
+                        .map(|k| k as f64 * 1e-7 + (client * REQUESTS + n) as f64 * 1e-12)
+                        .collect();
+                    let body = crate::common::edited_case(|r| {
+                        r["output"] = serde_json::json!({ "times": times });
+                    });
+                    let response = http
+                        .post(&url)
+                        .header("content-type", "application/json")
+                        .body(body)
+                        .send()
+                        .await
+                        .unwrap();
+                    assert_eq!(response.status(), 200);
+                    response.bytes().await.unwrap();
+                    answered += 1;
+                }
+                answered
+            })
+        })
+        .collect();
+    let mut most = at_start;
+    while !clients.iter().all(|c| c.is_finished()) {
+        most = most.max(thread_count(pid));
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let answered: usize = clients
+        .into_iter()
+        .map(|c| runtime.block_on(c).unwrap())
+        .sum();
+    terminate(&mut server, Duration::from_secs(15));
+    assert_eq!(answered, CLIENTS * REQUESTS);
+    // One solver permit: at most three blocking threads beyond those running at start.
+    assert!(
+        most <= at_start + 3,
+        "{most} threads at most, {at_start} at start"
+    );
+}
