@@ -14,7 +14,8 @@
 # from /proc/PID/stat) per uncached request and per batch item, against the median time of
 # the same computation in-process (`inprocess`: service::impact, no HTTP/JSON), timed on one
 # thread (the issue's measure) and on one thread a core at once (every core busy, as inside
-# the loaded server; on this shared VM busy cores slow each other's solves by 1.0 to 1.5x).
+# the loaded server; on this shared VM busy cores slow each other's solves by 1.0 to 1.5x),
+# as ratios and as the absolute CPU beyond the computation.
 # The same closed-loop generator drives all three, so the ratios compare like with like.
 # If `oha` is on PATH (cargo install oha --locked), it also measures health and cached.
 set -euo pipefail
@@ -68,6 +69,9 @@ echo
 awk -v d="${cpu_per[distinct]}" -v b="${cpu_per[batch]}" -v p="$p50_us" -v q="$busy_us" 'BEGIN {
   printf "server CPU per uncached POST /impact = %.1f us = %.2f x in-process impact (%.1f us median, one thread; target <= 1.5), %.2f x with every core busy (%.1f us)\n", d, d/p, p, d/q, q;
   printf "server CPU per batch item            = %.1f us = %.2f x in-process impact (target <= 1.3), %.2f x with every core busy\n", b, b/p, b/q;
+  # The cost beyond the computation as an absolute figure: a ratio to the computation rises
+  # whenever the computation gets faster (docs/performance.md, "Against targets 2 and 3").
+  printf "server CPU beyond the in-process impact (one thread) = %.1f us per uncached POST /impact, %.1f us per batch item\n", d - p, b - p;
 }'
 
 if command -v oha >/dev/null 2>&1; then
