@@ -1,7 +1,10 @@
 //! The binary: `solve` prints the bytes POST /impact answers; bad configuration exits cleanly;
-//! a port in use is one line; SIGTERM stops the server gracefully, under load too.
+//! a port in use is one line; SIGTERM stops the server gracefully, under load too; the blocking
+//! pool keeps to its bound.
 
-use crate::common::{case_body, free_port, run, spawn_app, start_binary_with, BIN, OPENAPI_FILE};
+use crate::common::{
+    case_body, client_runtime, free_port, run, spawn_app, start_binary_with, BIN, OPENAPI_FILE,
+};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -197,11 +200,7 @@ fn sigterm_under_load_completes_every_accepted_request_and_exits_0() {
         logs
     });
     let url = format!("http://{bind}/impact");
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
+    let runtime = client_runtime();
     let tally = std::sync::Arc::new(std::sync::Mutex::new(LoadTally::default()));
     let clients: Vec<_> = (0..16)
         .map(|client| {
@@ -311,11 +310,7 @@ fn a_stalled_log_sink_does_not_stall_the_service() {
         .unwrap();
     // Held, never read: the pipes fill up and stay full.
     let (_stdout, _stderr) = (server.stdout.take(), server.stderr.take());
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
+    let runtime = client_runtime();
     let base = format!("http://{bind}");
     let answered = runtime.block_on(async {
         let started = Instant::now();
@@ -406,11 +401,7 @@ fn the_blocking_pool_stays_within_its_bound_under_concurrent_large_requests() {
     let pid = server.id();
     let at_start = thread_count(pid);
     let url = format!("http://{bind}/impact");
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
+    let runtime = client_runtime();
     let clients: Vec<_> = (0..CLIENTS)
         .map(|client| {
             let url = url.clone();

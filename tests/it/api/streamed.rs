@@ -2,7 +2,9 @@
 //! line, read and solved as the lines arrive and answered as a stream, in bounded memory
 //! whatever the number of lines; a bad line is its own problem, never the end of the stream.
 
-use crate::common::{case_body, edited_case, peak_rss_bytes, spawn_app_with, start_binary_with};
+use crate::common::{
+    case_body, client_runtime, edited_case, peak_rss_bytes, spawn_app_with, start_binary_with,
+};
 use bytes::Bytes;
 use futures_util::StreamExt;
 use serde_json::Value;
@@ -87,11 +89,7 @@ fn a_hundred_thousand_lines_through_one_request_every_index_answered_once_in_bou
         ),
     ]);
     drop(server.stderr.take());
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
+    let runtime = client_runtime();
     let started = Instant::now();
     let seen = runtime.block_on(async {
         let (chunks, body) = mpsc::channel(4);

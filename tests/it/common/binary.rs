@@ -58,6 +58,16 @@ pub fn start_binary_with(env: &[(&str, &str)]) -> (Child, String) {
     (server, bind)
 }
 
+/// A runtime of two workers for the clients of a test that drives the binary from a plain
+/// `#[test]` (the server is another process; the test's own thread watches it).
+pub fn client_runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap()
+}
+
 /// The peak resident set of process `pid` so far (`VmHWM`, bytes).
 pub fn peak_rss_bytes(pid: u32) -> u64 {
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();

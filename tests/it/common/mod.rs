@@ -9,7 +9,7 @@ mod problem;
 mod rng;
 mod server;
 
-pub use binary::{free_port, peak_rss_bytes, run, start_binary_with, BIN};
+pub use binary::{client_runtime, free_port, peak_rss_bytes, run, start_binary_with, BIN};
 pub use cases::{case_body, cases, edited_case, near_lip_cases};
 pub use metrics::metric_in;
 pub use problem::{assert_problem, assert_problem_body, error_fields};
