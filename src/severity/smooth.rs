@@ -48,7 +48,11 @@ pub fn hic_of_window(pulse: &impl SmoothPulse, t1: f64, t2: f64) -> f64 {
     if duration <= 0.0 {
         return 0.0;
     }
-    let integral = pulse.integral(t1, t2);
+    hic_of_integral(duration, pulse.integral(t1, t2))
+}
+
+/// H of a window of `duration` (s, positive) over which a integrates to `integral`.
+fn hic_of_integral(duration: f64, integral: f64) -> f64 {
     if integral <= 0.0 {
         return 0.0;
     }
@@ -87,12 +91,18 @@ pub fn refine_hic(
         (false, false, true) => Active::Length,
         _ => Active::Fixed,
     };
+    if t2 <= t1 {
+        return HicWindow { value: 0.0, t1, t2 };
+    }
+    // The guess's own value comes from the first Newton evaluation's integral: one pass of the
+    // solver fewer than integrating the guess apart.
+    let mut evaluation = pulse.window(t1, t2);
     let first = HicWindow {
-        value: hic_of_window(pulse, t1, t2),
+        value: hic_of_integral(t2 - t1, evaluation.2),
         t1,
         t2,
     };
-    if t2 <= t1 || first.value <= 0.0 {
+    if first.value <= 0.0 {
         return first;
     }
     let reach = 2.0 * resolution;
@@ -109,7 +119,7 @@ pub fn refine_hic(
     for _ in 0..50 {
         let (a, b) = x;
         let d = b - a;
-        let ((a1, r1), (a2, r2), integral) = pulse.window(a, b);
+        let ((a1, r1), (a2, r2), integral) = evaluation;
         let mean = integral / d;
         let step = match active {
             Active::Fixed => break,
@@ -158,6 +168,7 @@ pub fn refine_hic(
             converged = true;
             break;
         }
+        evaluation = pulse.window(x.0, x.1);
     }
     if !converged {
         return first;
