@@ -295,11 +295,12 @@ impl Settings {
     }
 
     /// The server's blocking-pool threads: one per solver permit, and two for the work that
-    /// takes none (parsing large bodies, serializing sweeps, decoding Redis values). With
-    /// tokio's default bound (512) the pool grew to a dozen threads under the soak's mix, since
-    /// a finished solve frees its permit before its thread is idle again, and each thread took
-    /// a glibc heap arena of its own: the soak's peak RSS was 111 to 123 MiB, and 97 to 98 MiB
-    /// with this bound at two permits, for the same throughput (docs/hardening.md).
+    /// takes none (parsing large bodies, drawing and summarising uncertainty samples, rendering
+    /// plots, CSV and sweep answers, decoding Redis values). With tokio's default bound (512)
+    /// the process held 14 to 15 threads under the soak's mix, since a finished solve frees its
+    /// permit before its thread is idle again, and glibc gives threads heap arenas of their
+    /// own: the soak's peak RSS was 111 to 123 MiB, and 97 to 98 MiB with this bound at two
+    /// permits, for the same throughput (docs/hardening.md).
     pub fn blocking_threads(&self) -> usize {
         self.solver_concurrency() + 2
     }
