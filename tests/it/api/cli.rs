@@ -3,7 +3,8 @@
 //! pool keeps to its bound.
 
 use crate::common::{
-    case_body, client_runtime, free_port, run, spawn_app, start_binary_with, BIN, OPENAPI_FILE,
+    case_body, client_runtime, free_port, run, spawn_app, start_binary_with, thread_count, BIN,
+    OPENAPI_FILE,
 };
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -378,13 +379,6 @@ fn text_logs_on_a_pipe_carry_no_colour_codes() {
     std::io::Read::read_to_string(&mut server.stderr.take().unwrap(), &mut logs).unwrap();
     assert!(logs.contains("listening"), "{logs}");
     assert!(!logs.contains('\u{1b}'), "{logs}");
-}
-
-/// Threads of process `pid` now.
-fn thread_count(pid: u32) -> usize {
-    std::fs::read_dir(format!("/proc/{pid}/task"))
-        .unwrap()
-        .count()
 }
 
 /// The server's blocking pool is bounded by one thread per solver permit and two more

@@ -78,3 +78,10 @@ pub fn peak_rss_bytes(pid: u32) -> u64 {
         .expect("VmHWM in /proc/PID/status");
     kib * 1024
 }
+
+/// The threads of process `pid` now (its entries in `/proc/PID/task`).
+pub fn thread_count(pid: u32) -> usize {
+    std::fs::read_dir(format!("/proc/{pid}/task"))
+        .unwrap()
+        .count()
+}

@@ -9,7 +9,9 @@ mod problem;
 mod rng;
 mod server;
 
-pub use binary::{client_runtime, free_port, peak_rss_bytes, run, start_binary_with, BIN};
+pub use binary::{
+    client_runtime, free_port, peak_rss_bytes, run, start_binary_with, thread_count, BIN,
+};
 pub use cases::{case_body, cases, edited_case, near_lip_cases};
 pub use metrics::metric_in;
 pub use problem::{assert_problem, assert_problem_body, error_fields};
