@@ -305,33 +305,20 @@ pub(crate) struct Zeros {
 /// Finds all zeros of D on the principal sheet (gamma < 1).
 pub(crate) fn fractional_zeros(transform: &Transform) -> Result<Zeros, SolveError> {
     let t = transform;
-    let g = t.gamma;
-    // Outer radius: beyond it |P rho| > |L| everywhere on the sheet (see the module docs).
-    let b_sum = t.b1 + t.b2;
-    let rho_floor = if g <= 0.5 { 1.0 } else { (g * PI).sin() };
-    let terms = 1.0 + b_sum + (t.l[1] + t.l[0]).sqrt() / t.xi.sqrt() + t.l[0].cbrt();
-    let outer = (1e3 * terms).max(
-        (4.0 * (1.0 + t.c) * (t.l[1] + t.l[0] + 1.0) / rho_floor).powf(1.0 / (2.0 - g)) * 10.0,
-    );
-    // Inner radius: |D(q) - D(0)| < D(0) / 2 inside it.
-    let d0 = t.l[0];
-    let slope = t.p[1] + t.l[1] + 1.0;
-    // rho has its pole and zero at |q| = c^(-1/g) and a^(-1/g), where D can vanish too.
-    let rho_radius = t.c.powf(-1.0 / g).min(t.a.powf(-1.0 / g));
-    let inner = (1e-3 * d0 / slope).min(1e-3).min(1e-3 * rho_radius);
-    let (u0, u1) = (inner.ln(), outer.ln());
+    let (u0, u1) = contour_radii(t);
 
     // Boundary of [u0, u1] x [0, pi]: right edge up, top edge (lip) leftwards, left edge down.
-    let mut total = 0.0;
-    let right_pieces = 24;
-    total += phase_change(
-        t,
-        Complex64::new(u1, 0.0),
-        Complex64::new(u1, PI),
-        right_pieces,
-        None,
-        None,
-    )?;
+    let mut total = match right_edge_phase(t, u1) {
+        Some(change) => change,
+        None => phase_change(
+            t,
+            Complex64::new(u1, 0.0),
+            Complex64::new(u1, PI),
+            24,
+            None,
+            None,
+        )?,
+    };
     let top_pieces = (((u1 - u0) / 0.5).ceil() as usize).clamp(8, 2000);
     let (top, lip, on_cut) = top_edge(t, u0, u1, top_pieces)?;
     total += top;
@@ -446,6 +433,77 @@ pub(crate) fn fractional_zeros(transform: &Transform) -> Result<Zeros, SolveErro
     })
 }
 
+/// ln of the inner and outer radii of the counting contour: no zero of D lies outside them.
+fn contour_radii(t: &Transform) -> (f64, f64) {
+    let g = t.gamma;
+    // Outer radius: beyond it |P rho| > |L| everywhere on the sheet (see the module docs).
+    let b_sum = t.b1 + t.b2;
+    let rho_floor = if g <= 0.5 { 1.0 } else { (g * PI).sin() };
+    let terms = 1.0 + b_sum + (t.l[1] + t.l[0]).sqrt() / t.xi.sqrt() + t.l[0].cbrt();
+    let outer = (1e3 * terms).max(
+        (4.0 * (1.0 + t.c) * (t.l[1] + t.l[0] + 1.0) / rho_floor).powf(1.0 / (2.0 - g)) * 10.0,
+    );
+    // Inner radius: |D(q) - D(0)| < D(0) / 2 inside it.
+    let d0 = t.l[0];
+    let slope = t.p[1] + t.l[1] + 1.0;
+    // rho has its pole and zero at |q| = c^(-1/g) and a^(-1/g), where D can vanish too.
+    let rho_radius = t.c.powf(-1.0 / g).min(t.a.powf(-1.0 / g));
+    let inner = (1e-3 * d0 / slope).min(1e-3).min(1e-3 * rho_radius);
+    (inner.ln(), outer.ln())
+}
+
+/// The phase change of D along the right edge, the arc q = R e^{i theta}, theta from 0 to pi,
+/// in closed form, when |L| < |P rho| / 2 can be shown on the whole arc; `None` otherwise (the
+/// edge is then tracked like the others).
+///
+/// With D = P rho (1 + w), w = L / (P rho), the change is the sum of three:
+///
+/// - P(q) = q (q + b1)(q + b2) (or q (q + b)): for R > b each factor stays in the closed upper
+///   half-plane and goes from the positive to the negative axis, so each turns by pi exactly;
+/// - rho = (1 + a x) / (1 + c x), x = q^g = R^g e^{i g theta}: both factors stay in the upper
+///   half-plane too (g theta < pi) and start on the positive axis, so the change is
+///   arg(1 + a X) - arg(1 + c X) at the end X = R^g e^{i g pi};
+/// - 1 + w stays in the right half-plane when |w| < 1 and starts positive: arg(1 + w) at the
+///   end.
+///
+/// The bound: |P| >= R (R - b1)(R - b2) on the arc, |1 + a x| is least at the arc's end (its
+/// square, 1 + 2 a r cos(phi) + (a r)^2, falls with phi on [0, pi]), |1 + c x| <= 1 + c R^g and
+/// |L| <= l0 + l1 R. The factor 2 keeps w away from -1 by more than rounding can move it.
+fn right_edge_phase(t: &Transform, u1: f64) -> Option<f64> {
+    let radius = u1.exp();
+    if radius <= t.b1.max(t.b2) {
+        return None;
+    }
+    let p_floor = if t.p_degree == 3 {
+        radius * (radius - t.b1) * (radius - t.b2)
+    } else {
+        radius * (radius - t.b1)
+    };
+    let power = (t.gamma * u1).exp();
+    let end_x = Complex64::new(power * t.lip_cos, power * t.lip_sin);
+    let relaxing = end_x * t.a + 1.0;
+    let rho_floor = modulus(relaxing) / (1.0 + t.c * power);
+    let l_ceiling = t.l[0].abs() + t.l[1].abs() * radius;
+    // A NaN bound fails the test too.
+    let shown = p_floor * rho_floor > 2.0 * l_ceiling;
+    if !shown {
+        return None;
+    }
+    let end = Complex64::new(-radius, 0.0);
+    let p_end: f64 = t.p[..=t.p_degree]
+        .iter()
+        .rev()
+        .fold(0.0, |acc, &c| acc * -radius + c);
+    let rho_end = relaxing / (end_x * t.c + 1.0);
+    let w_end = (Complex64::new(t.l[0], 0.0) + end * t.l[1]) / (rho_end * p_end);
+    let one_plus_w = w_end + 1.0;
+    let argument = |z: Complex64| z.im.atan2(z.re);
+    Some(
+        t.p_degree as f64 * PI + argument(relaxing) - argument(end_x * t.c + 1.0)
+            + argument(one_plus_w),
+    )
+}
+
 /// Recursive bisection of a rectangle with the argument principle until each part holds one
 /// zero that Newton's method finds inside it.
 fn isolate(
@@ -526,4 +584,66 @@ fn lip_features(samples: &LipSamples, coarse: f64) -> Vec<(f64, f64)> {
         i += 1;
     }
     features
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Scaled transforms over the ranges the solver meets: equal and unequal damping, gamma
+    /// from 0.05 to 0.99, xi from 0.01 to 0.99, relaxation times over eight decades.
+    fn sweep() -> Vec<Transform> {
+        let mut transforms = Vec::new();
+        for &(b1, b2) in &[
+            (0.3, 0.3),
+            (0.05, 2.0),
+            (1.5, 0.02),
+            (4.0, 4.0),
+            (1e-3, 0.7),
+        ] {
+            for &(w1, w2) in &[(0.5, 0.5), (0.9, 0.05), (0.01, 0.8)] {
+                for &gamma in &[0.05, 0.35, 0.5, 0.6, 0.85, 0.99] {
+                    for &xi in &[0.01, 0.4, 0.88, 0.99] {
+                        for &tau in &[1e-4, 0.05, 1.0, 30.0, 1e4] {
+                            transforms
+                                .push(Transform::new(b1, b2, w1, w2, -0.5, 3.0, gamma, xi, tau));
+                        }
+                    }
+                }
+            }
+        }
+        transforms
+    }
+
+    #[test]
+    fn the_right_edge_in_closed_form_agrees_with_the_tracked_phase() {
+        let mut closed = 0;
+        let transforms = sweep();
+        for t in &transforms {
+            let (_, u1) = contour_radii(t);
+            let Some(change) = right_edge_phase(t, u1) else {
+                continue;
+            };
+            closed += 1;
+            let tracked = phase_change(
+                t,
+                Complex64::new(u1, 0.0),
+                Complex64::new(u1, PI),
+                24,
+                None,
+                None,
+            )
+            .expect("tracked");
+            assert!(
+                (change - tracked).abs() < 1e-9,
+                "{t:?}: closed form {change}, tracked {tracked}"
+            );
+        }
+        // The closed form is the rule, the tracking the exception.
+        assert!(
+            closed * 10 >= transforms.len() * 9,
+            "{closed} of {}",
+            transforms.len()
+        );
+    }
 }
