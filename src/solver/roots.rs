@@ -354,20 +354,6 @@ pub(crate) fn fractional_zeros(transform: &Transform) -> Result<Zeros, SolveErro
             }
         }
     };
-    // Starts: the cubics that D tends to for frozen rho, and the near-lip features.
-    let mut starts: Vec<Complex64> = Vec::new();
-    for rho in [t.xi, 1.0, 0.5 * (1.0 + t.xi)] {
-        for q in frozen_cubic_roots(t, Complex64::new(rho, 0.0))? {
-            if q.im > 0.0 {
-                starts.push(q.ln());
-            } else if q.im == 0.0 && q.re < 0.0 {
-                starts.push(Complex64::new((-q.re).ln(), PI - 0.05));
-            }
-        }
-    }
-    for &(x, width) in &lip_features {
-        starts.push(Complex64::new(x, PI - 0.5 * width.min(1.0)));
-    }
     // Zeros on the cut within rounding were stepped around and are not counted (see
     // `top_edge`); Newton may still land on them from inside.
     let dented = |u: &Complex64| {
@@ -375,10 +361,32 @@ pub(crate) fn fractional_zeros(transform: &Transform) -> Result<Zeros, SolveErro
             .iter()
             .any(|z| (z.re - u.re).abs() < 1e-7 * (1.0 + u.re.abs()) && PI - u.im < 1e-7)
     };
-    for start in starts {
-        if upper.iter().filter(|u| !dented(u)).count() >= count {
+    let enough = |upper: &[Complex64]| upper.iter().filter(|u| !dented(u)).count() >= count;
+    // Starts: the cubics that D tends to for frozen rho, then the near-lip features. Each
+    // cubic is solved only when the starts before it have not found every zero.
+    'cubics: for rho in [t.xi, 1.0, 0.5 * (1.0 + t.xi)] {
+        if enough(&upper) {
             break;
         }
+        for q in frozen_cubic_roots(t, Complex64::new(rho, 0.0))? {
+            let start = if q.im > 0.0 {
+                q.ln()
+            } else if q.im == 0.0 && q.re < 0.0 {
+                Complex64::new((-q.re).ln(), PI - 0.05)
+            } else {
+                continue;
+            };
+            if enough(&upper) {
+                break 'cubics;
+            }
+            consider(newton(t, start, PI), &mut upper);
+        }
+    }
+    for &(x, width) in &lip_features {
+        if enough(&upper) {
+            break;
+        }
+        let start = Complex64::new(x, PI - 0.5 * width.min(1.0));
         consider(newton(t, start, PI), &mut upper);
     }
     upper.retain(|u| !dented(u));
