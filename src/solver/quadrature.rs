@@ -58,9 +58,9 @@ const GAUSS_WEIGHTS: [f64; 4] = [
 struct Panel {
     lo: f64,
     hi: f64,
-    /// (x, Kronrod weight times h(x)).
+    /// (s = e^x, Kronrod weight times h(x)).
     nodes: [(f64, f64); 15],
-    /// (x, Gauss weight times h(x)) at the 7 Gauss nodes among them.
+    /// (s, Gauss weight times h(x)) at the 7 Gauss nodes among them.
     gauss_nodes: [(f64, f64); 7],
     absolute: f64,
     /// QUADPACK's estimate of the Kronrod rule's error.
@@ -80,8 +80,9 @@ impl Panel {
 /// Abscissas in a batch: the panel's 15 and a 16th (a copy of the centre), so that the batch
 /// divides into vector lanes.
 const BATCH: usize = 16;
-/// The integrand at the abscissas of a panel, all at once (so that its loop vectorises).
-type Integrand<'a> = dyn Fn(&[f64; BATCH], &mut [f64; BATCH]) + 'a;
+/// The integrand at the abscissas x of a panel, all at once (so that its loop vectorises),
+/// into the second array, and e^x into the third.
+type Integrand<'a> = dyn Fn(&[f64; BATCH], &mut [f64; BATCH], &mut [f64; BATCH]) + 'a;
 
 fn panel(h: &Integrand<'_>, lo: f64, hi: f64) -> Panel {
     let centre = 0.5 * (lo + hi);
@@ -91,6 +92,7 @@ fn panel(h: &Integrand<'_>, lo: f64, hi: f64) -> Panel {
     let mut weights = [0.0; 15];
     let mut abscissas = [centre; BATCH];
     let mut values = [0.0; BATCH];
+    let mut exponentials = [0.0; BATCH];
     let mut gauss = 0.0;
     // Ascending abscissas: -x_0 .. -x_6, 0, x_6 .. x_0 (x_i from the end of KRONROD_NODES).
     let side = |k: usize| if k < 7 { (k, -1.0) } else { (14 - k, 1.0) };
@@ -98,18 +100,18 @@ fn panel(h: &Integrand<'_>, lo: f64, hi: f64) -> Panel {
         let (i, sign) = side(k);
         *x = centre + sign * half * KRONROD_NODES[i];
     }
-    h(&abscissas, &mut values);
+    h(&abscissas, &mut values, &mut exponentials);
     let mut g = 0;
     for k in 0..15 {
         let (i, _) = side(k);
-        let x = abscissas[k];
+        let s = exponentials[k];
         let value = values[k];
         let weight = KRONROD_WEIGHTS[i] * half;
-        nodes[k] = (x, weight * value);
+        nodes[k] = (s, weight * value);
         weights[k] = weight;
         if i % 2 == 1 {
             let contribution = GAUSS_WEIGHTS[i / 2] * half * value;
-            gauss_nodes[g] = (x, contribution);
+            gauss_nodes[g] = (s, contribution);
             gauss += contribution;
             g += 1;
         }
@@ -401,8 +403,8 @@ pub(crate) fn cut_rule(
             0.0
         }
     };
-    let h_panel = |x: &[f64; BATCH], out: &mut [f64; BATCH]| {
-        transform.cut_density_log_many(x, out);
+    let h_panel = |x: &[f64; BATCH], out: &mut [f64; BATCH], s: &mut [f64; BATCH]| {
+        transform.cut_density_log_many(x, out, s);
         if !windows.is_empty() {
             for (out, &x) in out.iter_mut().zip(x) {
                 if !outside_windows(x) {
@@ -536,12 +538,7 @@ pub(crate) fn cut_rule(
         } else {
             &panels[i].nodes
         };
-        nodes.extend(
-            chosen
-                .iter()
-                .filter(|&&(_, c)| c != 0.0)
-                .map(|&(x, c)| (x.exp(), c)),
-        );
+        nodes.extend(chosen.iter().filter(|&&(_, c)| c != 0.0));
     }
     // |e^{-s tau}| <= 1: leaving out nodes of total weight W changes G by at most W. The
     // far tails carry weights far below the tolerance: trim each end within a twentieth of it.
@@ -591,9 +588,10 @@ mod tests {
                 }
             };
             let expected = exact(degree) + 0.5 * exact(degree.saturating_sub(1));
-            let batch = |x: &[f64; BATCH], out: &mut [f64; BATCH]| {
-                for (out, &x) in out.iter_mut().zip(x) {
+            let batch = |x: &[f64; BATCH], out: &mut [f64; BATCH], s: &mut [f64; BATCH]| {
+                for ((out, s), &x) in out.iter_mut().zip(s.iter_mut()).zip(x) {
                     *out = f(x);
+                    *s = x.exp();
                 }
             };
             let p = panel(&batch, -1.0, 1.0);

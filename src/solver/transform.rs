@@ -210,7 +210,12 @@ impl Transform {
     /// lip only rho is complex.
     #[inline(always)]
     pub fn cut_density_log(&self, x: f64) -> f64 {
-        let s = super::decay::exp(x);
+        self.cut_density_at(x, super::decay::exp(x))
+    }
+
+    /// [`Self::cut_density_log`] with s = e^x given (`decay::exp`'s, as the batch returns it).
+    #[inline(always)]
+    fn cut_density_at(&self, x: f64, s: f64) -> f64 {
         let sg = super::decay::exp(self.gamma * x);
         // 1 + c q^g, and rho = xi + (1 - xi) / (1 + c q^g).
         let den_re = 1.0 + self.c * sg * self.lip_cos;
@@ -228,12 +233,19 @@ impl Transform {
         -im * s * std::f64::consts::FRAC_1_PI
     }
 
-    /// [`Self::cut_density_log`] at each of `x`, into `out`: one loop that vectorises.
-    pub fn cut_density_log_many<const N: usize>(&self, x: &[f64; N], out: &mut [f64; N]) {
+    /// [`Self::cut_density_log`] at each of `x`, into `out`, and s = e^x into `s`: one loop
+    /// that vectorises (the nodes of the cut rule are these s, no second exponential).
+    pub fn cut_density_log_many<const N: usize>(
+        &self,
+        x: &[f64; N],
+        out: &mut [f64; N],
+        s: &mut [f64; N],
+    ) {
         super::simd::vectorised(CutDensities {
             transform: self,
             x,
             out,
+            s,
         });
     }
 
@@ -280,6 +292,7 @@ struct CutDensities<'a, const N: usize> {
     transform: &'a Transform,
     x: &'a [f64; N],
     out: &'a mut [f64; N],
+    s: &'a mut [f64; N],
 }
 
 impl<const N: usize> pulp::WithSimd for CutDensities<'_, N> {
@@ -287,8 +300,9 @@ impl<const N: usize> pulp::WithSimd for CutDensities<'_, N> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _: S) {
-        for (out, &x) in self.out.iter_mut().zip(self.x) {
-            *out = self.transform.cut_density_log(x);
+        for ((out, s), &x) in self.out.iter_mut().zip(self.s.iter_mut()).zip(self.x) {
+            *s = super::decay::exp(x);
+            *out = self.transform.cut_density_at(x, *s);
         }
     }
 }
