@@ -9,7 +9,9 @@
 //! ```
 //!
 //! (the bottom edge, q > 0, contributes nothing). The arg is followed along each edge with
-//! adaptive bisection until consecutive values differ by less than pi/6 in phase. u0 and u1
+//! adaptive bisection until consecutive values differ by less than pi/6 in phase, except on the
+//! right edge, the arc |q| = e^u1, where it is known in closed form once |L| < |P rho| / 2 is
+//! shown there (`right_edge_phase`; tracked like the others otherwise). u0 and u1
 //! are chosen so that no zero lies outside |q| in (e^u0, e^u1); the top edge is the upper lip
 //! of the cut and its refinements mark near-lip zeros on either sheet, which the cut
 //! quadrature then resolves.
