@@ -504,14 +504,9 @@ fn right_edge_phase(t: &Transform, u1: f64) -> Option<f64> {
         .iter()
         .rev()
         .fold(0.0, |acc, &c| acc * -radius + c);
-    let rho_end = relaxing / (end_x * t.c + 1.0);
-    let w_end = (Complex64::new(t.l[0], 0.0) + end * t.l[1]) / (rho_end * p_end);
-    let one_plus_w = w_end + 1.0;
-    let argument = |z: Complex64| z.im.atan2(z.re);
-    Some(
-        t.p_degree as f64 * PI + argument(relaxing) - argument(end_x * t.c + 1.0)
-            + argument(one_plus_w),
-    )
+    let retarding = end_x * t.c + 1.0;
+    let w_end = (Complex64::new(t.l[0], 0.0) + end * t.l[1]) / (relaxing / retarding * p_end);
+    Some(t.p_degree as f64 * PI + relaxing.arg() - retarding.arg() + (w_end + 1.0).arg())
 }
 
 /// Recursive bisection of a rectangle with the argument principle until each part holds one
