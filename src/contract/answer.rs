@@ -215,7 +215,7 @@ pub struct PeakResponse {
 /// One AIS level of a risk curve.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct RiskProbability {
-    /// The injury level: "AIS<n>+" means an Abbreviated Injury Scale level of n or more.
+    /// The injury level "AISn+": an Abbreviated Injury Scale level of n or more (as "AIS3+").
     #[schema(example = "AIS3+")]
     pub level: String,
     /// Probability of an injury at this level or above (1, a fraction). Range: 0 to 1.

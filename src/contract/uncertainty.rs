@@ -367,7 +367,7 @@ pub struct RiskStatistics {
     /// Name of the curve, as in the /impact answer.
     #[schema(example = "Prasad-Mertz logistic")]
     pub name: String,
-    /// The injury level ("AIS<n>+").
+    /// The injury level ("AISn+", as "AIS3+").
     #[schema(example = "AIS3+")]
     pub level: String,
     /// Of the probability (1, a fraction from 0 to 1).
