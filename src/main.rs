@@ -118,7 +118,7 @@ fn serve(settings: &Settings) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let runtime = match cli::runtime(Some(settings.blocking_threads())) {
+    let runtime = match cli::runtime(settings.blocking_threads()) {
         Ok(rt) => rt,
         Err(code) => return code,
     };

@@ -19,6 +19,7 @@ use super::state::AppState;
 use crate::contract::{Problem, ProblemKind};
 use crate::domain::ImpactCase;
 use std::collections::HashMap;
+use std::io::Write as _;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use tokio::sync::mpsc;
@@ -58,8 +59,8 @@ impl ItemReport {
     /// [`Self::to_json`] appended to `out`: the 12 KB body of a solved item is copied once,
     /// straight into the answer.
     pub fn write_json(&self, out: &mut Vec<u8>) {
-        out.extend_from_slice(b"{\"index\":");
-        out.extend_from_slice(self.index.to_string().as_bytes());
+        // Formatted in place: no String a line.
+        write!(out, "{{\"index\":{}", self.index).expect("a Vec takes every write");
         match &self.answer {
             ItemAnswer::Solved(solved) => {
                 out.extend_from_slice(b",\"result\":");

@@ -42,7 +42,8 @@ pub fn run(settings: &Settings, file: &Path) -> ExitCode {
             }
         }
     };
-    let runtime = match super::runtime(None) {
+    // The server's bound: the solves hold at most one thread per permit, the writer one more.
+    let runtime = match super::runtime(settings.blocking_threads()) {
         Ok(rt) => rt,
         Err(code) => return code,
     };
