@@ -60,7 +60,7 @@ fn pulses() -> Vec<(&'static str, Pulse)> {
     let mut k = 0usize;
     let comb = sampled(65_536, 100e-3, |_| {
         k += 1;
-        if k % 50 == 0 {
+        if k.is_multiple_of(50) {
             400.0
         } else {
             40.0

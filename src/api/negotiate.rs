@@ -101,7 +101,7 @@ pub fn choose(headers: &HeaderMap, offered: &[&'static str]) -> Result<&'static 
     let mut best: Option<(&'static str, f32)> = None;
     for &media in offered {
         let q = quality(&ranges, media);
-        if q > 0.0 && best.map_or(true, |(_, b)| q > b) {
+        if q > 0.0 && best.is_none_or(|(_, b)| q > b) {
             best = Some((media, q));
         }
     }

@@ -83,7 +83,7 @@ impl SmoothPulse for ContactPulse<'_> {
 fn coarse(pulse: &Pulse) -> Result<Pulse, SolveError> {
     let keep = |v: &[f64]| -> Vec<f64> {
         let mut kept: Vec<f64> = v.iter().step_by(GUESS_STRIDE).copied().collect();
-        if (v.len() - 1) % GUESS_STRIDE != 0 {
+        if !(v.len() - 1).is_multiple_of(GUESS_STRIDE) {
             kept.extend(v.last());
         }
         kept

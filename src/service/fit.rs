@@ -578,7 +578,7 @@ pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
                     ) && (z.abs() > SATURATED || !z.is_finite())
                 })
     };
-    if case.given.iter().all(|g| *g) && best.as_ref().map_or(true, |(r, _)| cornered(r)) {
+    if case.given.iter().all(|g| *g) && best.as_ref().is_none_or(|(r, _)| cornered(r)) {
         let mut all_omitted = case.clone();
         all_omitted.given = vec![false; case.fit.len()];
         if let Some((other, iterations)) =
@@ -626,7 +626,7 @@ fn refine_from(
             iterations += refined.iterations;
             if best
                 .as_ref()
-                .map_or(true, |b| refined.evaluation.cost < b.evaluation.cost)
+                .is_none_or(|b| refined.evaluation.cost < b.evaluation.cost)
             {
                 best = Some(refined);
             }

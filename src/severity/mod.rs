@@ -206,9 +206,9 @@ impl Criteria {
     /// Whether every figure is a finite number. A record of finite samples can still give an
     /// infinite HIC or GSI: a^2.5 overflows beyond about 1e123 g.
     pub fn is_finite(&self) -> bool {
-        let clip = self.clip_3ms.map_or(true, |c| {
-            c.continuous.is_finite() && c.cumulative.is_finite()
-        });
+        let clip = self
+            .clip_3ms
+            .is_none_or(|c| c.continuous.is_finite() && c.cumulative.is_finite());
         [
             self.hic15.value,
             self.hic36.value,

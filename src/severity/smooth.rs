@@ -197,7 +197,11 @@ pub fn simpson_gadd(step: f64, values: &[f64]) -> f64 {
     if n < 2 {
         return 0.0;
     }
-    let intervals = if (n - 1) % 2 == 0 { n - 1 } else { n - 2 };
+    let intervals = if (n - 1).is_multiple_of(2) {
+        n - 1
+    } else {
+        n - 2
+    };
     let mut sum = 0.0;
     for k in (0..intervals).step_by(2) {
         sum += f(values[k]) + 4.0 * f(values[k + 1]) + f(values[k + 2]);

@@ -1054,7 +1054,7 @@ impl Iterator for GridWalk<'_> {
             // Zero rather than decay on: the term is negligible, and would turn subnormal.
             self.cut[self.active / LANES].power[self.active % LANES] = 0.0;
         }
-        if self.k > 0 && self.k % RESTART == 0 {
+        if self.k > 0 && self.k.is_multiple_of(RESTART) {
             self.restart(tau);
         }
         let mut value = self.slow_sums.get(self.k).copied().unwrap_or(0.0);

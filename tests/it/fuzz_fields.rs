@@ -155,23 +155,9 @@ fn probes(base: f64, others: &[f64; 17]) -> Vec<f64> {
         others[13],
     ];
     for b in bounds {
-        v.extend([b, ulp_step(b, 1.0), ulp_step(b, -1.0)]);
+        v.extend([b, b.next_up(), b.next_down()]);
     }
     v
-}
-
-/// The neighbour of a finite `x` one ulp towards `direction` (`f64::next_up` needs Rust 1.86,
-/// above the crate's MSRV).
-fn ulp_step(x: f64, direction: f64) -> f64 {
-    if x == 0.0 {
-        return direction * f64::from_bits(1);
-    }
-    let away = (x > 0.0) == (direction > 0.0);
-    f64::from_bits(if away {
-        x.to_bits() + 1
-    } else {
-        x.to_bits() - 1
-    })
 }
 
 /// Null is allowed only where the contract says a value may be absent.
