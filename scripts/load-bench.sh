@@ -61,7 +61,9 @@ h=$(rate "${rows[0]}"); c=$(rate "${rows[1]}"); d=$(rate "${rows[2]}")
 echo
 awk -v h="$h" -v c="$c" -v d="$d" 'BEGIN {
   printf "cached / health   = %.2f (target >= 0.70) %s\n", c/h, (c/h >= 0.70 ? "ok" : "MISSED");
-  printf "distinct / health = %.2f (target >= 0.30) %s\n", d/h, (d/h >= 0.30 ? "ok" : "MISSED");
+  # The 0.30 the service issue asked for here contradicted itself on two cores; issue 13
+  # replaced it with the CPU against the computation, printed below.
+  printf "distinct / health = %.2f (no target: see the CPU per request below)\n", d/h;
 }'
 p50_us=$(echo "$inprocess" | awk -F'|' '{gsub(/ /,"",$4); print $4 * 1000}')
 busy_us=$(echo "$inprocess_busy" | awk -F'|' '{gsub(/ /,"",$4); print $4 * 1000}')
