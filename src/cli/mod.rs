@@ -5,8 +5,8 @@ pub mod batch;
 pub mod fit;
 
 /// The multi-threaded runtime of `serve` and `batch`, its blocking pool bounded by
-/// `blocking_threads` (tokio's own bound, 512, lets glibc give each extra thread a heap arena);
-/// if it cannot start, the reason is on stderr and the exit status is 1.
+/// `blocking_threads` (under tokio's own bound, 512, the pool grows, and glibc gives each of its
+/// threads a heap arena); if it cannot start, the reason is on stderr and the exit status is 1.
 pub fn runtime(blocking_threads: usize) -> Result<tokio::runtime::Runtime, std::process::ExitCode> {
     tokio::runtime::Builder::new_multi_thread()
         .enable_all()
