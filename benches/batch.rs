@@ -1,5 +1,5 @@
 //! `batch`: the whole computation behind `POST /impact/batch` without HTTP
-//! ([`head_impact::api::batch::solve_batch`]: parse and validate the array, cache look-ups,
+//! ([`head_impact::engine::batch::solve_batch`]: parse and validate the array, cache look-ups,
 //! chunks of solves on the blocking pool under the solver permits, cache inserts, the JSON
 //! answer) for 1000 distinct scenarios with the default 256 samples each, on a fresh state
 //! (empty cache) per iteration. Criterion reports the throughput in scenarios per second.
@@ -7,9 +7,9 @@
 //! `cargo bench --bench batch`
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
-use head_impact::api::batch::solve_batch;
-use head_impact::api::AppState;
 use head_impact::config::Settings;
+use head_impact::engine::batch::solve_batch;
+use head_impact::engine::Engine;
 use serde_json::{json, Value};
 
 /// Scenarios in one batch.
@@ -44,7 +44,7 @@ fn batch(c: &mut Criterion) {
     let settings = Settings::default();
     // Every item solves: a failure here would make the figure meaningless.
     let answer = runtime
-        .block_on(solve_batch(&AppState::new(&settings), &body))
+        .block_on(solve_batch(&Engine::new(&settings), &body))
         .expect("a valid batch");
     let items: Vec<Value> = serde_json::from_slice(&answer).expect("JSON answer");
     assert_eq!(items.len(), SCENARIOS);
@@ -55,7 +55,7 @@ fn batch(c: &mut Criterion) {
     group.sample_size(20);
     group.bench_function("1000x256", |b| {
         b.iter_batched(
-            || AppState::new(&settings),
+            || Engine::new(&settings),
             |state| {
                 runtime
                     .block_on(solve_batch(&state, &body))

@@ -6,7 +6,7 @@
 //! `parse`: one POST /impact body (the first reference case) to its validated computation:
 //! the JSON parse, the check against the published schema and the domain's rules.
 //! `serialize/256`: the answer of `impact/256` to the exact bytes of its 200 body, as the
-//! service writes it (`head_impact::api::pool::answer_of`'s encoding).
+//! service writes it (`head_impact::engine::permits::answer_of`'s encoding).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use head_impact::contract::{Contract, ImpactRequest, Limits};

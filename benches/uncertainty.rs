@@ -1,5 +1,5 @@
 //! `uncertainty`: the whole computation behind `POST /impact/uncertainty` without HTTP
-//! ([`head_impact::api::uncertainty::solve_uncertainty`]: parse and validate, draw 10,000
+//! ([`head_impact::engine::uncertainty::answer`]: parse and validate, draw 10,000
 //! Latin hypercube samples of three fields and validate each, cache look-ups, chunks of solves
 //! on the blocking pool under the solver permits, cache inserts, the statistics and the JSON
 //! answer) for the first reference case with the three distributions, on a fresh
@@ -9,10 +9,10 @@
 
 use bytes::Bytes;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use head_impact::api::negotiate::JSON;
-use head_impact::api::uncertainty::solve_uncertainty;
-use head_impact::api::AppState;
 use head_impact::config::Settings;
+use head_impact::engine::uncertainty;
+use head_impact::engine::Encoding;
+use head_impact::engine::Engine;
 use serde_json::{json, Value};
 
 /// Samples of one request.
@@ -48,10 +48,10 @@ fn uncertainty(c: &mut Criterion) {
     let settings = Settings::default();
     // Every sample solves: a failure here would make the figure meaningless.
     let (answer, _) = runtime
-        .block_on(solve_uncertainty(
-            &AppState::new(&settings),
+        .block_on(uncertainty::answer(
+            &Engine::new(&settings),
             body.clone(),
-            JSON,
+            Encoding::Json,
         ))
         .expect("a valid request");
     let answer: Value = serde_json::from_slice(&answer).expect("JSON answer");
@@ -61,10 +61,10 @@ fn uncertainty(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("10000x3", |b| {
         b.iter_batched(
-            || AppState::new(&settings),
+            || Engine::new(&settings),
             |state| {
                 runtime
-                    .block_on(solve_uncertainty(&state, body.clone(), JSON))
+                    .block_on(uncertainty::answer(&state, body.clone(), Encoding::Json))
                     .expect("solves")
             },
             BatchSize::PerIteration,

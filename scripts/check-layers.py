@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """Checks that the crate's layers import one way and that no two files import each other.
 
-Layers, lowest first: domain, solver, severity, contract, plot, service, config, api, main
-and cli (the binary's subcommands, beside main; severity may not import solver). A file imports another when it names a path into it
+Layers, lowest first: domain, solver, severity, contract, plot, service, config and
+telemetry, engine (what every entry point shares: cache, permits, jobs, streams; no HTTP),
+api (HTTP only), main and cli (the binary's subcommands, beside main). Severity may not
+import solver, the cli may not import api, and the engine may name neither axum nor http. A file imports another when it names a path into it
 (`use crate::a::b`, `crate::a::b::Item`, `super::b`); a path through a folder's re-export
 (`crate::domain::Scenario`) counts as an import of the file that defines the item. Exits 1 and
 lists every upward import and every cycle between files.
@@ -13,8 +15,8 @@ from pathlib import Path
 
 SRC = Path(__file__).resolve().parent.parent / "src"
 RANK = {"domain": 0, "solver": 1, "severity": 2, "contract": 3, "plot": 4, "service": 5,
-        "config": 6, "api": 7, "lib": 8, "main": 9, "cli": 9}
-FORBIDDEN = {("severity", "solver")}
+        "config": 6, "telemetry": 6, "engine": 7, "api": 8, "lib": 9, "main": 10, "cli": 10}
+FORBIDDEN = {("severity", "solver"), ("cli", "api")}
 
 
 def module_of(path):
@@ -98,10 +100,19 @@ def layer(path):
     return parts[0] if parts else "lib"
 
 
+HTTP_CRATES = re.compile(r"\b(axum|hyper|hyper_util|tower|tower_http|http|http_body|http_body_util)::")
+
+
 def main():
     files = sorted(SRC.rglob("*.rs"))
     graph = {f: imports(f) for f in files}
     faults = []
+    for f in files:
+        if layer(f) == "engine" and HTTP_CRATES.search(strip(f.read_text())):
+            faults.append(f"{f.relative_to(SRC)} names an HTTP crate (the engine knows no HTTP)")
+        # The binary's subcommands name the library by its crate name.
+        if layer(f) == "cli" and re.search(r"\bhead_impact::api\b", strip(f.read_text())):
+            faults.append(f"{f.relative_to(SRC)} imports the HTTP layer (the cli runs on the engine)")
     for f, targets in graph.items():
         for t in targets:
             a, b = layer(f), layer(t)

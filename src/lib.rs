@@ -17,9 +17,11 @@ pub mod api;
 pub mod config;
 pub mod contract;
 pub mod domain;
+pub mod engine;
 pub mod plot;
 pub mod service;
 pub mod severity;
 pub mod solver;
+pub mod telemetry;
 
 pub use solver::SolveError;

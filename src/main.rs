@@ -111,7 +111,7 @@ fn print_bytes(bytes: &[u8]) {
 
 fn serve(settings: &Settings) -> ExitCode {
     // Held until the process ends: dropping it flushes the buffered log lines.
-    let _log = match api::init_tracing(&settings.log) {
+    let _log = match head_impact::telemetry::init_tracing(&settings.log) {
         Ok(guard) => guard,
         Err(e) => {
             eprintln!("head-impact: {e}");

@@ -2,25 +2,25 @@
 //! (the same body, each item's answer streamed as one line as soon as it is known).
 //!
 //! Both also take the body as `application/x-ndjson`, one request a line, read and answered as
-//! the lines arrive with no limit on their number ([`super::streamed`]).
+//! the lines arrive with no limit on their number ([`crate::engine::streamed`]).
 //!
 //! Each item is validated and solved on its own, in parallel on every free solver permit,
-//! through the same cache as `POST /impact` (see [`super::jobs`]). One item's problem does not
+//! through the same cache as `POST /impact` (see [`crate::engine::jobs`]). One item's problem does not
 //! fail the others: the status is 200 whenever the body itself is acceptable.
 
-use super::cache::with_cache_status;
+use super::cache_status::with_cache_status;
 use super::documented::PostErrors;
-use super::extract::{parse_off_the_workers, JsonBody};
-use super::jobs::{all_hits, solve_in_order, solve_jobs, ItemReport};
+use super::extract::JsonBody;
 use super::negotiate::{self, JSON, NDJSON};
 use super::represent::answer_in;
 use super::state::{AppState, InFlight};
-use super::streamed;
 use crate::contract::many::{BatchItem, BatchRequest};
 #[allow(unused_imports)]
 use crate::contract::ImpactRequest;
 use crate::contract::Problem;
-use crate::domain::ImpactCase;
+use crate::engine::batch::{items, json_array, lines};
+use crate::engine::jobs::{all_hits, solve_in_order};
+use crate::engine::streamed;
 use axum::body::Body;
 use axum::extract::{FromRequest, Request, State};
 use axum::http::{header, HeaderMap, HeaderValue};
@@ -67,15 +67,18 @@ pub async fn batch(State(state): State<AppState>, request: Request) -> Response 
     }
     // A batch never answers 406: what Accept does not choose is the JSON array.
     let media = negotiate::choose(request.headers(), negotiate::BATCH).unwrap_or(JSON);
-    let body = JsonBody::from_request(request, &state).await;
-    let jobs = match jobs(&state, body).await {
+    let jobs = match JsonBody::from_request(request, &state).await {
+        Ok(JsonBody(bytes)) => items(state.engine(), bytes).await,
+        Err(problem) => Err(problem),
+    };
+    let jobs = match jobs {
         Ok(jobs) => jobs,
         Err(problem) => return problem.into_response(),
     };
     if media == NDJSON {
-        return stream(&state, jobs);
+        return ndjson_answer(lines(state.engine(), jobs));
     }
-    let reports = solve_in_order(&state, jobs).await;
+    let reports = solve_in_order(state.engine(), jobs).await;
     with_cache_status(
         answer_in(JSON, json_array(&reports).into()),
         all_hits(&reports),
@@ -110,23 +113,14 @@ pub async fn batch_ndjson(State(state): State<AppState>, request: Request) -> Re
     if is_ndjson(request.headers()) {
         return streamed_in(&state, request).await;
     }
-    let body = JsonBody::from_request(request, &state).await;
-    match jobs(&state, body).await {
-        Ok(jobs) => stream(&state, jobs),
+    let jobs = match JsonBody::from_request(request, &state).await {
+        Ok(JsonBody(bytes)) => items(state.engine(), bytes).await,
+        Err(problem) => Err(problem),
+    };
+    match jobs {
+        Ok(jobs) => ndjson_answer(lines(state.engine(), jobs)),
         Err(problem) => problem.into_response(),
     }
-}
-
-async fn jobs(
-    state: &AppState,
-    body: Result<JsonBody, Problem>,
-) -> Result<Vec<Result<ImpactCase, Problem>>, Problem> {
-    let JsonBody(bytes) = body?;
-    let parser = state.clone();
-    parse_off_the_workers(bytes, move |b| {
-        crate::service::batch::batch_items(b, &parser.inner.contract)
-    })
-    .await
 }
 
 /// `Content-Type: application/x-ndjson` (or `application/jsonl`): the body is one request a line.
@@ -156,28 +150,13 @@ async fn streamed_in(state: &AppState, request: Request) -> Response {
     let mut chunks = request.into_body().into_data_stream();
     let first = chunks.next().await;
     let chunks = futures_util::stream::iter(first).chain(chunks);
-    let (line_limit, timeout) = (state.inner.body_limit, state.inner.stream_timeout);
-    let stream = streamed::solve_stream(state.clone(), chunks, line_limit, timeout, answers);
+    let engine = state.engine().clone();
+    let (line_limit, timeout) = (engine.line_limit(), Some(state.stream_timeout()));
+    let stream = streamed::solve_stream(engine, chunks, line_limit, timeout, answers);
     tokio::spawn(async move {
         // The stream counts against server.max_in_flight until its last line, not its head only.
         let _in_flight = request_permit;
         stream.await
-    });
-    ndjson_answer(lines)
-}
-
-/// The streamed answer of a batch sent whole: each item's line as soon as it is known.
-fn stream(state: &AppState, jobs: Vec<Result<ImpactCase, Problem>>) -> Response {
-    let (sink, mut reports) = mpsc::unbounded_channel();
-    let (lines_in, lines) = mpsc::channel(streamed::ANSWERS_QUEUED);
-    let solver_state = state.clone();
-    tokio::spawn(async move { solve_jobs(&solver_state, jobs, sink).await });
-    tokio::spawn(async move {
-        while let Some(report) = reports.recv().await {
-            if lines_in.send(report.to_line()).await.is_err() {
-                return;
-            }
-        }
     });
     ndjson_answer(lines)
 }
@@ -199,30 +178,4 @@ fn ndjson_answer(lines: mpsc::Receiver<Vec<u8>>) -> Response {
         Body::from_stream(frames),
     )
         .into_response()
-}
-
-/// The JSON array of the reports, in order.
-pub fn json_array(reports: &[ItemReport]) -> Vec<u8> {
-    let length: usize = reports.iter().map(|r| r.json_len_hint() + 1).sum();
-    let mut out = Vec::with_capacity(length + 2);
-    out.push(b'[');
-    for (i, report) in reports.iter().enumerate() {
-        if i > 0 {
-            out.push(b',');
-        }
-        report.write_json(&mut out);
-    }
-    out.push(b']');
-    out
-}
-
-/// The whole batch computation behind `POST /impact/batch` with this state's cache and pool:
-/// the JSON answer of `body`. The benchmark `benches/batch.rs` measures it.
-///
-/// # Errors
-/// The problem of the whole body.
-pub async fn solve_batch(state: &AppState, body: &[u8]) -> Result<Vec<u8>, Problem> {
-    let jobs = crate::service::batch::batch_items(body, &state.inner.contract)?;
-    let reports = solve_in_order(state, jobs).await;
-    Ok(json_array(&reports))
 }

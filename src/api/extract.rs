@@ -9,9 +9,6 @@ use axum::http::{header, HeaderMap};
 use bytes::Bytes;
 use http_body_util::BodyExt;
 
-/// Bodies larger than this are parsed on the blocking pool, not on an async worker.
-const PARSE_INLINE_BYTES: usize = 64 * 1024;
-
 /// The bytes of a JSON request body, its content type and size checked.
 pub struct JsonBody(pub Bytes);
 
@@ -21,7 +18,7 @@ impl FromRequest<AppState> for JsonBody {
     async fn from_request(request: Request, state: &AppState) -> Result<Self, Problem> {
         let (parts, body) = request.into_parts();
         check_content_type(&parts.headers)?;
-        read_body(&parts.headers, body, state.inner.body_limit)
+        read_body(&parts.headers, body, state.body_limit())
             .await
             .map(JsonBody)
     }
@@ -63,21 +60,4 @@ async fn read_body(headers: &HeaderMap, body: Body, limit: usize) -> Result<Byte
         }
         Err(e) => Err(Problem::unreadable_body(e.to_string())),
     }
-}
-
-/// Runs `parse` on `bytes`, on the blocking pool when the body is large.
-pub async fn parse_off_the_workers<T, F>(bytes: Bytes, parse: F) -> Result<T, Problem>
-where
-    T: Send + 'static,
-    F: FnOnce(&[u8]) -> Result<T, Problem> + Send + 'static,
-{
-    if bytes.len() <= PARSE_INLINE_BYTES {
-        return parse(&bytes);
-    }
-    tokio::task::spawn_blocking(move || parse(&bytes))
-        .await
-        .map_err(|e| {
-            tracing::error!(error = %e, "request parsing task failed");
-            Problem::internal()
-        })?
 }

@@ -4,11 +4,11 @@
 use super::documented::PostErrors;
 use super::extract::JsonBody;
 use super::negotiate::JSON;
-use super::pool::on_solver_pool;
 use super::represent::answer_or_problem;
 use super::state::AppState;
 use crate::contract::fit::{FitRequest, FitResponse};
 use crate::contract::Problem;
+use crate::engine::permits::on_solver_pool;
 use axum::extract::State;
 use axum::response::Response;
 
@@ -30,13 +30,13 @@ use axum::response::Response;
     )
 )]
 pub async fn fit(State(state): State<AppState>, body: Result<JsonBody, Problem>) -> Response {
-    let contract = &state.inner.contract;
+    let contract = &state.contract();
     let answered = match body.and_then(|JsonBody(bytes)| {
         FitRequest::from_json_slice(&bytes, &contract.validator, contract.limits.max_times)
             .map_err(Problem::from)
     }) {
         Ok(case) => {
-            on_solver_pool(&state, "fit", move || {
+            on_solver_pool(state.engine(), "fit", move || {
                 crate::service::fit::fit(&case).map_err(Problem::from)
             })
             .await

@@ -3,19 +3,18 @@
 //! set (numbers compared by value, field order and formatting irrelevant); the plot and the
 //! CSV are drawn from the cached typed answer, so four formats of one request cost one solve.
 
-use super::cache::{with_cache_status, Answer, Tier};
+use super::cache_status::with_cache_status;
 use super::documented::{NotAcceptable, PostErrors};
-use super::extract::{parse_off_the_workers, JsonBody};
+use super::extract::JsonBody;
 use super::negotiate::{self, vary_on_accept, CSV, JSON, SVG};
-use super::pool::{solve_blocking, solve_inline};
 use super::represent;
 use super::state::AppState;
 use crate::contract::answer::ImpactResponse;
 use crate::contract::{ImpactRequest, Problem};
+use crate::engine::{Answer, Tier};
 use axum::extract::State;
 use axum::http::HeaderMap;
 use axum::response::{IntoResponse, Response};
-use std::sync::Arc;
 
 /// Computes the contact force of one impact.
 ///
@@ -119,12 +118,16 @@ async fn represented(
     body: Result<JsonBody, Problem>,
     media: &'static str,
 ) -> Response {
-    let (response, tier) = match answer(state, body).await {
+    let answer = match body {
+        Ok(JsonBody(bytes)) => crate::engine::impact::answer(state.engine(), bytes).await,
+        Err(problem) => Err(problem),
+    };
+    let (response, tier) = match answer {
         Ok((Answer::Solved(solved), tier)) => {
             let rendered = if media == JSON {
                 Ok(solved.body.clone())
             } else {
-                represent::impact(media, solved).await
+                crate::engine::render::impact(represent::encoding_of(media), solved).await
             };
             (
                 match rendered {
@@ -141,59 +144,4 @@ async fn represented(
         Err(problem) => (problem.into_response(), Tier::Miss),
     };
     with_cache_status(response, tier)
-}
-
-async fn answer(
-    state: &AppState,
-    body: Result<JsonBody, Problem>,
-) -> Result<(Answer, Tier), Problem> {
-    let JsonBody(bytes) = body?;
-    let key = match state.inner.cache.parsed(&bytes).await {
-        Some(key) => key,
-        None => {
-            let contract = state.clone();
-            let parsed = parse_off_the_workers(bytes.clone(), move |body| {
-                ImpactRequest::from_json_slice(body, &contract.inner.contract.validator)
-                    .map_err(Problem::from)
-            })
-            .await?;
-            let key = Arc::new(parsed);
-            state.inner.cache.remember(bytes, key.clone()).await;
-            key
-        }
-    };
-    let solver_key = key.clone();
-    let solve = async move {
-        if is_short(&solver_key) {
-            solve_inline(state, || crate::service::impact(&solver_key)).await
-        } else {
-            solve_blocking(state, move || crate::service::impact(&solver_key)).await
-        }
-    };
-    let (answer, tier) = state
-        .inner
-        .cache
-        .get_or_compute(key, solve)
-        .await
-        .map_err(|e| {
-            tracing::error!(error = %e, "solve failed");
-            Problem::internal()
-        })?;
-    if tier.is_hit() {
-        state.inner.metrics.cache_hit();
-    } else {
-        state.inner.metrics.cache_miss();
-    }
-    Ok((answer, tier))
-}
-
-/// Most output times of a computation solved on the async worker itself rather than on the
-/// blocking pool. Up to here (without sensitivities) a solve takes about 100 µs on the reference
-/// cases, of the order of what a hand-off to the pool and back costs; `/health` then waits at
-/// most one such solve per worker. Larger work keeps the workers free for the others.
-const INLINE_MAX_TIMES: usize = 1024;
-
-/// Whether `case` is short enough to solve inline ([`INLINE_MAX_TIMES`]).
-fn is_short(case: &crate::domain::ImpactCase) -> bool {
-    !case.sensitivities() && case.output().times_count() <= INLINE_MAX_TIMES
 }

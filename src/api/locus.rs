@@ -3,11 +3,11 @@
 use super::documented::{NotAcceptable, PostErrors};
 use super::extract::JsonBody;
 use super::negotiate::{self, SVG};
-use super::pool::encoded_on_solver_pool;
 use super::represent;
 use super::state::AppState;
 use crate::contract::locus::{LocusRequest, LocusResponse};
 use crate::contract::Problem;
+use crate::engine::permits::encoded_on_solver_pool;
 use axum::extract::State;
 use axum::http::HeaderMap;
 use axum::response::{IntoResponse, Response};
@@ -90,12 +90,12 @@ async fn answer(
     media: &'static str,
 ) -> Result<Bytes, Problem> {
     let JsonBody(bytes) = body?;
-    let request = LocusRequest::from_json_slice(&bytes, &state.inner.contract.validator)?;
-    encoded_on_solver_pool(state, "root-locus", move || {
+    let request = LocusRequest::from_json_slice(&bytes, &state.contract().validator)?;
+    encoded_on_solver_pool(state.engine(), "root-locus", move || {
         let locus: LocusResponse =
             crate::service::locus::root_locus(&request).map_err(Problem::from)?;
         if media == SVG {
-            return represent::locus_svg(&locus);
+            return crate::engine::render::locus_svg(&locus);
         }
         serde_json::to_vec(&locus).map(Bytes::from).map_err(|e| {
             tracing::error!(error = %e, "cannot serialize the locus");

@@ -128,7 +128,7 @@ pub async fn openapi(State(state): State<AppState>) -> Response {
         state
             .inner
             .openapi
-            .get_or_init(|| document_json(&state.inner.contract.limits).into())
+            .get_or_init(|| document_json(&state.contract().limits).into())
             .clone(),
     )
         .into_response()

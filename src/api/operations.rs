@@ -42,14 +42,14 @@ pub async fn health(State(state): State<AppState>) -> Response {
     )
 )]
 pub async fn metrics(State(state): State<AppState>) -> Response {
-    let gauges = state.inner.cache.gauges().await;
+    let gauges = state.engine().cache().gauges().await;
     let now = state.load_gauges();
     (
         [(
             header::CONTENT_TYPE,
             HeaderValue::from_static("text/plain; version=0.0.4; charset=utf-8"),
         )],
-        state.inner.metrics.render(gauges, now),
+        state.metrics().render(gauges, now),
     )
         .into_response()
 }

@@ -1,16 +1,11 @@
-//! The SVG and CSV representations of the typed answers, drawn by [`crate::plot`].
+//! Answers as HTTP responses: the body in its negotiated media type, or its problem.
 
-use super::cache::Solved;
 use super::negotiate::{CSV, CSV_CONTENT_TYPE, JSON, SVG};
-use crate::contract::answer::History;
-use crate::contract::locus::LocusResponse;
-use crate::contract::many::{SweepPointAnswer, SweepResponse};
 use crate::contract::Problem;
-use crate::plot;
+use crate::engine::Encoding;
 use axum::http::{header, HeaderValue};
 use axum::response::{IntoResponse, Response};
 use bytes::Bytes;
-use std::sync::Arc;
 
 /// A 200 answer with `body` in `media` (one of [`super::negotiate`]'s types).
 pub fn answer_in(media: &'static str, body: Bytes) -> Response {
@@ -34,108 +29,11 @@ pub fn answer_or_problem(media: &'static str, result: Result<Bytes, Problem>) ->
     }
 }
 
-/// The plot or the CSV of a solved /impact computation, drawn from its typed answer (off the
-/// async workers: a long history takes milliseconds).
-///
-/// # Errors
-/// 500 if the plot cannot be drawn (a bug).
-pub async fn impact(media: &'static str, solved: Arc<Solved>) -> Result<Bytes, Problem> {
-    tokio::task::spawn_blocking(move || {
-        let answer = &solved.response;
-        let History { time, force } = &answer.history;
-        if media == CSV {
-            return Ok(Bytes::from(plot::force_history_csv(time, force)));
-        }
-        let svg = plot::force_history_svg(&plot::ForceHistoryPlot {
-            time,
-            force,
-            peak_force: answer.peak_force,
-            time_of_peak: answer.time_of_peak,
-            contact_duration: answer.contact_duration,
-        })
-        .map_err(internal)?;
-        Ok(Bytes::from(svg))
-    })
-    .await
-    .map_err(|e| {
-        tracing::error!(error = %e, "drawing task failed");
-        Problem::internal()
-    })?
-}
-
-/// The SVG plot of a sweep answer (which holds every point's history); `unit` is the swept
-/// field's.
-///
-/// # Errors
-/// 500 if the plot cannot be drawn (a bug).
-pub fn sweep_svg(answer: &SweepResponse, unit: &str) -> Result<Bytes, Problem> {
-    let curves = answer
-        .points
-        .iter()
-        .map(|point| match point {
-            SweepPointAnswer::Solved(solved) => plot::SweepCurve {
-                value: solved.value,
-                history: solved
-                    .result
-                    .history
-                    .as_ref()
-                    .map(|h| (h.time.as_slice(), h.force.as_slice())),
-            },
-            SweepPointAnswer::Failed(failed) => plot::SweepCurve {
-                value: failed.value,
-                history: None,
-            },
-        })
-        .collect();
-    let svg = plot::sweep_svg(&plot::SweepPlot {
-        parameter: &answer.parameter,
-        parameter_unit: unit,
-        curves,
-    })
-    .map_err(internal)?;
-    Ok(Bytes::from(svg))
-}
-
-/// The SVG plot of a root-locus answer.
-///
-/// # Errors
-/// 500 if the plot cannot be drawn (a bug).
-pub fn locus_svg(answer: &LocusResponse) -> Result<Bytes, Problem> {
-    let branches: Vec<Vec<plot::LocusBranchPoint>> = answer
-        .branches
-        .iter()
-        .map(|branch| {
-            branch
-                .iter()
-                .map(|p| plot::LocusBranchPoint {
-                    value: p.value,
-                    re: p.re,
-                    im: p.im,
-                })
-                .collect()
-        })
-        .collect();
-    let aperiodic: Vec<(f64, f64)> = answer
-        .aperiodic_intervals
-        .iter()
-        .map(|i| (i.from, i.to))
-        .collect();
-    let svg = plot::locus_svg(&plot::LocusPlot {
-        parameter: answer.parameter,
-        parameter_unit: if answer.parameter == "tau_eps" {
-            "s"
-        } else {
-            ""
-        },
-        pole_unit: answer.pole_unit,
-        branches: &branches,
-        aperiodic: &aperiodic,
-    })
-    .map_err(internal)?;
-    Ok(Bytes::from(svg))
-}
-
-fn internal(error: plot::PlotError) -> Problem {
-    tracing::error!(error = %error, "plot failed");
-    Problem::internal()
+/// The engine's encoding of `media` (one of [`super::negotiate`]'s types).
+pub fn encoding_of(media: &'static str) -> Encoding {
+    match media {
+        JSON => Encoding::Json,
+        CSV => Encoding::Csv,
+        _ => Encoding::Svg,
+    }
 }

@@ -3,12 +3,12 @@
 use super::documented::PostErrors;
 use super::extract::JsonBody;
 use super::negotiate::JSON;
-use super::pool::on_solver_pool;
 use super::represent::answer_or_problem;
 use super::state::AppState;
 use crate::contract::impact::parse_json;
 use crate::contract::roots::RootsResponse;
 use crate::contract::{Problem, RequestError, ScenarioRequest};
+use crate::engine::permits::on_solver_pool;
 use axum::extract::State;
 use axum::response::Response;
 
@@ -32,7 +32,7 @@ use axum::response::Response;
 pub async fn roots(State(state): State<AppState>, body: Result<JsonBody, Problem>) -> Response {
     let answered = match body.and_then(|JsonBody(bytes)| parse(&bytes, &state)) {
         Ok(scenario) => {
-            on_solver_pool(&state, "roots", move || {
+            on_solver_pool(state.engine(), "roots", move || {
                 crate::service::roots::roots(&scenario).map_err(Problem::from)
             })
             .await
@@ -44,7 +44,7 @@ pub async fn roots(State(state): State<AppState>, body: Result<JsonBody, Problem
 
 fn parse(bytes: &[u8], state: &AppState) -> Result<crate::domain::Scenario, Problem> {
     let (value, mut errors) = parse_json(bytes)?;
-    match ScenarioRequest::validate(&value, "", &state.inner.contract.validator) {
+    match ScenarioRequest::validate(&value, "", &state.contract().validator) {
         Ok(scenario) if errors.is_empty() => Ok(scenario),
         Ok(_) => Err(RequestError::Invalid(errors).into()),
         Err(more) => {

@@ -1,15 +1,16 @@
 //! The router: every route, its guard (load shedding and the request timeout) and the
 //! middleware around them all.
 
-use super::cache::{with_cache_status, Tier, CACHE_STATUS};
+use super::cache_status::{with_cache_status, CACHE_STATUS};
 use super::negotiate::NDJSON;
-use super::pool::panic_message;
 use super::problem::{for_status, PROBLEM_JSON};
 use super::state::{AppState, InFlight};
 use super::{
     batch, fit, impact, locus, openapi, operations, page, roots, severity, sweep, uncertainty,
 };
 use crate::contract::Problem;
+use crate::engine::permits::panic_message;
+use crate::engine::Tier;
 use axum::extract::{MatchedPath, Request, State};
 use axum::http::{header, HeaderName, HeaderValue, Method, StatusCode};
 use axum::middleware::{self, Next};
@@ -37,7 +38,7 @@ pub fn app(state: AppState) -> Router {
     let _ = state
         .inner
         .openapi
-        .get_or_init(|| openapi::document_json(&state.inner.contract.limits).into());
+        .get_or_init(|| openapi::document_json(&state.contract().limits).into());
     let router = Router::new()
         .route("/impact", post(impact::impact).route_layer(cached.clone()))
         .route(
@@ -188,7 +189,7 @@ async fn guard(state: &AppState, request: Request, next: Next, cache_status: boo
         }
     };
     let Ok(permit) = state.inner.in_flight.clone().try_acquire_owned() else {
-        state.inner.metrics.overloaded();
+        state.metrics().overloaded();
         return mark(Problem::overloaded().into_response());
     };
     // Held until the answer's head is ready, or longer by a handler that takes it (a batch
@@ -200,7 +201,7 @@ async fn guard(state: &AppState, request: Request, next: Next, cache_status: boo
     match tokio::time::timeout(limit, next.run(request)).await {
         Ok(response) => response,
         Err(_) => {
-            state.inner.metrics.timed_out();
+            state.metrics().timed_out();
             let ms = u64::try_from(limit.as_millis()).unwrap_or(u64::MAX);
             mark(Problem::timeout(ms).into_response())
         }
@@ -217,7 +218,7 @@ async fn track(State(state): State<AppState>, request: Request, next: Next) -> R
         .to_owned();
     let method = request.method().clone();
     let response = next.run(request).await;
-    state.inner.metrics.observe_request(
+    state.metrics().observe_request(
         &route,
         method.as_str(),
         response.status().as_u16(),

@@ -38,15 +38,8 @@ pub struct Application {
 
 /// `configured`, or the descriptor limit minus [`SPARE_DESCRIPTORS`] if that is lower.
 fn connection_cap(configured: usize) -> usize {
-    let soft_limit = std::fs::read_to_string("/proc/self/limits")
-        .ok()
-        .and_then(|limits| {
-            limits
-                .lines()
-                .find(|l| l.starts_with("Max open files"))
-                .and_then(|l| l.split_whitespace().nth(3))
-                .and_then(|n| n.parse::<usize>().ok())
-        });
+    let soft_limit = crate::engine::process::max_open_files()
+        .and_then(|n| usize::try_from(n).ok());
     match soft_limit {
         Some(limit) => configured.min(limit.saturating_sub(SPARE_DESCRIPTORS).max(1)),
         None => configured,

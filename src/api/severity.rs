@@ -3,12 +3,12 @@
 use super::documented::PostErrors;
 use super::extract::JsonBody;
 use super::negotiate::JSON;
-use super::pool::on_solver_pool;
 use super::represent::answer_or_problem;
 use super::state::AppState;
 use crate::contract::answer::SeverityResponse;
 use crate::contract::severity::SeverityRequest;
 use crate::contract::Problem;
+use crate::engine::permits::on_solver_pool;
 use axum::extract::State;
 use axum::response::Response;
 
@@ -38,9 +38,9 @@ pub async fn severity(State(state): State<AppState>, body: Result<JsonBody, Prob
     let evaluated = match body {
         Ok(JsonBody(bytes)) => {
             let parser = state.clone();
-            on_solver_pool(&state, "severity", move || {
+            on_solver_pool(state.engine(), "severity", move || {
                 let request =
-                    SeverityRequest::from_json_slice(&bytes, &parser.inner.contract.validator)?;
+                    SeverityRequest::from_json_slice(&bytes, &parser.contract().validator)?;
                 crate::service::severity::severity(&request)
             })
             .await

@@ -5,20 +5,20 @@
 //! and solved exactly as `POST /impact` would (through the same cache, so a repeated point is a
 //! hit), in parallel on every free solver permit.
 
-use super::cache::{with_cache_status, Tier};
+use super::cache_status::with_cache_status;
 use super::documented::{NotAcceptable, PostErrors};
-use super::extract::{parse_off_the_workers, JsonBody};
-use super::jobs::{all_hits, solve_in_order, ItemAnswer};
+use super::extract::JsonBody;
 use super::negotiate::{self, SVG};
 use super::represent;
 use super::state::AppState;
+#[allow(unused_imports)]
 use crate::contract::many::SweepResponse;
+#[allow(unused_imports)]
 use crate::contract::sweep::SweepRequest;
 use crate::contract::Problem;
 use axum::extract::State;
 use axum::http::HeaderMap;
 use axum::response::{IntoResponse, Response};
-use bytes::Bytes;
 
 /// Solves one scenario for many values of one of its fields.
 ///
@@ -89,59 +89,14 @@ async fn answered(
     body: Result<JsonBody, Problem>,
     media: &'static str,
 ) -> Response {
-    match sweep_body(state, body, media).await {
+    let answer = match body {
+        Ok(JsonBody(bytes)) => {
+            crate::engine::sweep::answer(state.engine(), bytes, represent::encoding_of(media)).await
+        }
+        Err(problem) => Err(problem),
+    };
+    match answer {
         Ok((bytes, tier)) => with_cache_status(represent::answer_in(media, bytes), tier),
         Err(problem) => problem.into_response(),
     }
-}
-
-/// The sweep's answer in `media` and the cache tier of its points ([`all_hits`]).
-async fn sweep_body(
-    state: &AppState,
-    body: Result<JsonBody, Problem>,
-    media: &'static str,
-) -> Result<(Bytes, Tier), Problem> {
-    let JsonBody(bytes) = body?;
-    let parser = state.clone();
-    let sweep = parse_off_the_workers(bytes, move |b| {
-        SweepRequest::from_json_slice(b, &parser.inner.contract.validator).map_err(Problem::from)
-    })
-    .await?;
-    // The plot draws the histories, which every cached answer holds anyway.
-    let svg = media == SVG;
-    let history = sweep.history() || svg;
-    let parameter = sweep.parameter().to_owned();
-    let unit = state
-        .inner
-        .numeric_fields
-        .iter()
-        .find(|(path, _)| *path == parameter)
-        .map_or_else(String::new, |(_, unit)| unit.clone());
-    let (values, jobs): (Vec<f64>, Vec<_>) = sweep
-        .into_points()
-        .into_iter()
-        .map(|p| (p.value, p.request.map_err(Problem::invalid)))
-        .unzip();
-    let reports = solve_in_order(state, jobs).await;
-    let tier = all_hits(&reports);
-    let body = tokio::task::spawn_blocking(move || {
-        let answers = reports.iter().map(|r| match &r.answer {
-            ItemAnswer::Solved(solved) => Ok(&solved.response),
-            ItemAnswer::Failed(problem) => Err(problem),
-        });
-        let answer = crate::service::sweep::sweep_answer(&parameter, history, &values, answers);
-        if svg {
-            return represent::sweep_svg(&answer, &unit);
-        }
-        serde_json::to_vec(&answer).map(Bytes::from).map_err(|e| {
-            tracing::error!(error = %e, "cannot serialize the sweep answer");
-            Problem::internal()
-        })
-    })
-    .await
-    .map_err(|e| {
-        tracing::error!(error = %e, "sweep assembly task failed");
-        Problem::internal()
-    })??;
-    Ok((body, tier))
 }

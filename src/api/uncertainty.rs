@@ -6,22 +6,17 @@
 //! solved as the points of a sweep are: through the response cache of `POST /impact` (a
 //! repeated request is all hits), in chunks on every free solver permit.
 
-use super::cache::{with_cache_status, Tier};
+use super::cache_status::with_cache_status;
 use super::documented::{NotAcceptable, PostErrors};
 use super::extract::JsonBody;
-use super::jobs::{solve_jobs, ItemAnswer, ItemReport, TierOfAll};
-use super::negotiate::{self, JSON, SVG};
+use super::negotiate::{self, SVG};
 use super::represent;
 use super::state::AppState;
 use crate::contract::uncertainty::{UncertaintyRequest, UncertaintyResponse};
 use crate::contract::Problem;
-use crate::plot::{histograms_svg, Histogram};
-use crate::service::uncertainty::{risk_levels, SampleFigures};
 use axum::extract::State;
 use axum::http::HeaderMap;
 use axum::response::{IntoResponse, Response};
-use bytes::Bytes;
-use tokio::sync::mpsc;
 
 /// The statistics of the summary figures when fields of a scenario follow distributions.
 ///
@@ -93,105 +88,14 @@ async fn answered(
     media: &'static str,
 ) -> Response {
     let result = match body {
-        Ok(JsonBody(bytes)) => solve_uncertainty(state, bytes, media).await,
+        Ok(JsonBody(bytes)) => {
+            crate::engine::uncertainty::answer(state.engine(), bytes, represent::encoding_of(media))
+                .await
+        }
         Err(problem) => Err(problem),
     };
     match result {
         Ok((bytes, hit)) => with_cache_status(represent::answer_in(media, bytes), hit),
         Err(problem) => problem.into_response(),
     }
-}
-
-/// The whole computation behind `POST /impact/uncertainty` with this state's cache and pool:
-/// the answer of `body` in `media` ([`JSON`] or [`SVG`]) and the cache tier that answered every
-/// valid sample ([`Tier::Miss`] if any was solved). The benchmark `benches/uncertainty.rs` measures it.
-///
-/// # Errors
-/// The problem of the whole request.
-pub async fn solve_uncertainty(
-    state: &AppState,
-    body: Bytes,
-    media: &'static str,
-) -> Result<(Bytes, Tier), Problem> {
-    let parser = state.clone();
-    // Drawing validates every sample: milliseconds per thousand, off the async workers.
-    let (case, mut draws) = tokio::task::spawn_blocking(move || {
-        let validator = &parser.inner.contract.validator;
-        let case = UncertaintyRequest::from_json_slice(&body, validator).map_err(Problem::from)?;
-        let draws =
-            crate::service::uncertainty::draw(&case, validator).map_err(Problem::invalid)?;
-        Ok::<_, Problem>((case, draws))
-    })
-    .await
-    .map_err(|e| {
-        tracing::error!(error = %e, "uncertainty sampling task failed");
-        Problem::internal()
-    })??;
-    let jobs = std::mem::take(&mut draws.jobs);
-    let count = jobs.len();
-    // Each answer is reduced to its figures as it arrives: the answers themselves stay only
-    // in the cache (within its memory budget).
-    let (sink, mut reports) = mpsc::unbounded_channel();
-    let mut figures: Vec<Option<SampleFigures>> = vec![None; count];
-    let mut levels: Option<Vec<(String, String)>> = None;
-    let mut tier = TierOfAll::default();
-    let collect = async {
-        while let Some(report) = reports.recv().await {
-            let report: ItemReport = report;
-            if let ItemAnswer::Solved(solved) = &report.answer {
-                levels.get_or_insert_with(|| risk_levels(&solved.response));
-                if let Some(slot) = figures.get_mut(report.index) {
-                    *slot = Some(SampleFigures::of(&solved.response));
-                }
-            }
-            tier.add(&report);
-        }
-    };
-    tokio::join!(solve_jobs(state, jobs, sink), collect);
-    let hit = tier.tier();
-    let body = tokio::task::spawn_blocking(move || {
-        let levels = levels.unwrap_or_default();
-        let summary = crate::service::uncertainty::summarise(&case, &draws, &figures, &levels);
-        if media == JSON {
-            return json(&summary.response);
-        }
-        let svg = histograms_svg(
-            &format!(
-                "{} samples of {} varied field(s), seed {}",
-                summary.response.samples,
-                case.varied.len(),
-                case.seed
-            ),
-            &[
-                Histogram {
-                    name: "peak force",
-                    values: &summary.peak_force,
-                    force: true,
-                },
-                Histogram {
-                    name: "HIC15",
-                    values: &summary.hic15,
-                    force: false,
-                },
-            ],
-        )
-        .map_err(|e| {
-            tracing::error!(error = %e, "plot failed");
-            Problem::internal()
-        })?;
-        Ok(Bytes::from(svg))
-    })
-    .await
-    .map_err(|e| {
-        tracing::error!(error = %e, "uncertainty assembly task failed");
-        Problem::internal()
-    })??;
-    Ok((body, hit))
-}
-
-fn json(answer: &UncertaintyResponse) -> Result<Bytes, Problem> {
-    serde_json::to_vec(answer).map(Bytes::from).map_err(|e| {
-        tracing::error!(error = %e, "cannot serialize the uncertainty answer");
-        Problem::internal()
-    })
 }

@@ -1,7 +1,7 @@
 //! `head-impact batch [FILE|-]`: the ndjson batch of `POST /impact/batch` without a server,
 //! for pipelines on a cluster node.
 //!
-//! The same pipeline as a batch streamed in over HTTP ([`head_impact::api::streamed`]): the
+//! The same pipeline as a batch streamed in over HTTP ([`head_impact::engine::streamed`]): the
 //! same cache, every core, the same answer lines, in order of completion, on standard output.
 //! Reading, solving and writing overlap, and memory stays bounded whatever the input's length
 //! (a slow reader of standard output slows the reading of the input). A progress bar (lines
@@ -9,9 +9,9 @@
 //! standard error when it is a terminal, nothing when it is not.
 
 use bytes::Bytes;
-use head_impact::api::streamed::{self, StreamEnd};
-use head_impact::api::AppState;
 use head_impact::config::Settings;
+use head_impact::engine::streamed::{self, StreamEnd};
+use head_impact::engine::Engine;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::{IsTerminal, Read, Write};
 use std::path::Path;
@@ -23,8 +23,6 @@ use tokio::sync::mpsc;
 
 /// Bytes read from the input at a time.
 const READ_BYTES: usize = 256 * 1024;
-/// No stream timeout on the command line: the run ends with its input.
-const NO_TIMEOUT: Duration = Duration::from_secs(100 * 365 * 24 * 3600);
 
 /// Runs the batch; the process's exit status.
 pub fn run(settings: &Settings, file: &Path) -> ExitCode {
@@ -50,7 +48,7 @@ pub fn run(settings: &Settings, file: &Path) -> ExitCode {
     let progress = Progress::new(size);
     let read_bytes = progress.read_bytes.clone();
     let outcome = runtime.block_on(async {
-        let state = AppState::new(settings);
+        let engine = Engine::new(settings);
         let (chunks_in, chunks) = mpsc::channel::<std::io::Result<Bytes>>(4);
         let reader = std::thread::spawn(move || read_chunks(input, &chunks_in, &read_bytes));
         let (answers, mut lines) = mpsc::channel(streamed::ANSWERS_QUEUED);
@@ -58,10 +56,11 @@ pub fn run(settings: &Settings, file: &Path) -> ExitCode {
             chunks.recv().await.map(|chunk| (chunk, chunks))
         });
         let solving = tokio::spawn(streamed::solve_stream(
-            state,
+            engine.clone(),
             Box::pin(chunks),
-            settings.server.body_limit_bytes,
-            NO_TIMEOUT,
+            engine.line_limit(),
+            // No stream timeout on the command line: the run ends with its input.
+            None,
             answers,
         ));
         let bar = progress.bar.clone();

@@ -45,7 +45,7 @@ pub async fn spawn_app_with(customize: impl FnOnce(&mut Settings)) -> TestApp {
                 format: head_impact::config::LogFormat::Text,
             };
             // Kept for the life of the test process: dropping it would stop the log writer.
-            std::mem::forget(head_impact::api::init_tracing(&log).unwrap());
+            std::mem::forget(head_impact::telemetry::init_tracing(&log).unwrap());
         }
     });
     let mut settings = test_settings();

@@ -3,8 +3,8 @@
 //! even if the request that started it has gone away.
 
 use super::cache::{Answer, InternalError, Solved};
+use super::core::Engine;
 use super::metrics::Metrics;
-use super::state::AppState;
 use crate::contract::answer::ImpactResponse;
 use crate::contract::Problem;
 use crate::solver::SolveError;
@@ -18,19 +18,19 @@ use std::time::Instant;
 /// # Errors
 /// The pool is closed, the task panicked or was cancelled, or the answer cannot be
 /// serialized.
-pub async fn solve_blocking<F>(state: &AppState, solver: F) -> Result<Answer, InternalError>
+pub async fn solve_blocking<F>(engine: &Engine, solver: F) -> Result<Answer, InternalError>
 where
     F: FnOnce() -> Result<ImpactResponse, SolveError> + Send + 'static,
 {
-    let permit = solver_permit(state).await?;
-    let metrics = state.inner.metrics.clone();
+    let permit = solver_permit(engine).await?;
+    let metrics = engine.metrics_handle();
     let job = tokio::task::spawn_blocking(move || {
         let _permit = permit;
         counted(&metrics, solver)
     });
     job.await.unwrap_or_else(|e| {
         // Not a panic (`counted` catches those): the runtime is shutting down.
-        state.inner.metrics.solver_failed();
+        engine.metrics().solver_failed();
         Err(InternalError(format!("the solver task was cancelled: {e}")))
     })
 }
@@ -42,12 +42,12 @@ where
 ///
 /// # Errors
 /// As [`solve_blocking`].
-pub async fn solve_inline<F>(state: &AppState, solver: F) -> Result<Answer, InternalError>
+pub async fn solve_inline<F>(engine: &Engine, solver: F) -> Result<Answer, InternalError>
 where
     F: FnOnce() -> Result<ImpactResponse, SolveError>,
 {
-    let _permit = solver_permit(state).await?;
-    counted(&state.inner.metrics, solver)
+    let _permit = solver_permit(engine).await?;
+    counted(engine.metrics(), solver)
 }
 
 /// Runs `solver` where it is called, with its run, time and outcome counted, and makes its
@@ -78,9 +78,9 @@ where
 }
 
 async fn solver_permit(
-    state: &AppState,
+    engine: &Engine,
 ) -> Result<tokio::sync::OwnedSemaphorePermit, InternalError> {
-    state
+    engine
         .solver_permit()
         .await
         .map_err(|e| InternalError(format!("solver pool closed: {e}")))
@@ -118,7 +118,7 @@ pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> &str {
 /// Runs `work` on the blocking pool under the solver concurrency limit and serializes its
 /// answer as JSON; `what` names the work in the logs.
 pub async fn on_solver_pool<T, F>(
-    state: &AppState,
+    engine: &Engine,
     what: &'static str,
     work: F,
 ) -> Result<Bytes, Problem>
@@ -126,7 +126,7 @@ where
     T: serde::Serialize,
     F: FnOnce() -> Result<T, Problem> + Send + 'static,
 {
-    encoded_on_solver_pool(state, what, move || {
+    encoded_on_solver_pool(engine, what, move || {
         let answer = work()?;
         serde_json::to_vec(&answer).map(Bytes::from).map_err(|e| {
             tracing::error!(error = %e, what, "cannot serialize the answer");
@@ -138,14 +138,14 @@ where
 
 /// [`on_solver_pool`] for work that encodes its own answer (JSON, SVG, ...).
 pub async fn encoded_on_solver_pool<F>(
-    state: &AppState,
+    engine: &Engine,
     what: &'static str,
     work: F,
 ) -> Result<Bytes, Problem>
 where
     F: FnOnce() -> Result<Bytes, Problem> + Send + 'static,
 {
-    let permit = state.solver_permit().await.map_err(|e| {
+    let permit = engine.solver_permit().await.map_err(|e| {
         tracing::error!(error = %e, "solver pool closed");
         Problem::internal()
     })?;
@@ -162,64 +162,51 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::api::metrics::{CacheGauges, LoadGauges};
     use crate::config::Settings;
-    use axum::http::StatusCode;
-    use axum::response::IntoResponse;
+    use crate::engine::metrics::{CacheGauges, LoadGauges};
 
     #[tokio::test]
     async fn a_panicking_solve_is_an_internal_error_and_counted() {
-        let state = AppState::new(&Settings::default());
-        let result = solve_blocking(&state, || panic!("solver bug")).await;
-        assert_panic_is_counted(&state, result, "solver bug");
+        let engine = Engine::new(&Settings::default());
+        let result = solve_blocking(&engine, || panic!("solver bug")).await;
+        assert_panic_is_counted(&engine, result, "solver bug");
     }
 
     #[tokio::test]
     async fn a_panicking_inline_solve_is_an_internal_error_and_counted() {
-        let state = AppState::new(&Settings::default());
-        let result = solve_inline(&state, || panic!("solver bug inline")).await;
-        assert_panic_is_counted(&state, result, "solver bug inline");
+        let engine = Engine::new(&Settings::default());
+        let result = solve_inline(&engine, || panic!("solver bug inline")).await;
+        assert_panic_is_counted(&engine, result, "solver bug inline");
     }
 
     /// The panic's message is in the error, the failure counted once, and the permit came
     /// back: another solve can run at once.
     fn assert_panic_is_counted(
-        state: &AppState,
+        engine: &Engine,
         result: Result<Answer, InternalError>,
         message: &str,
     ) {
         let error = result.unwrap_err();
         assert!(error.0.contains(message), "{error}");
-        let text = state
+        let text = engine
             .metrics()
             .render(CacheGauges::default(), LoadGauges::default());
         assert!(text.contains("head_impact_solver_failures_total 1"));
         assert_eq!(
-            state.inner.solver_permits.available_permits(),
+            engine.solver_permits_free(),
             Settings::default().solver_concurrency()
         );
     }
 
     #[tokio::test]
     async fn a_solver_refusal_is_a_cached_answer_not_an_error() {
-        let state = AppState::new(&Settings::default());
-        let answer = solve_blocking(&state, || Err(SolveError::MultipleZero))
+        let engine = Engine::new(&Settings::default());
+        let answer = solve_blocking(&engine, || Err(SolveError::MultipleZero))
             .await
             .unwrap();
         let Answer::Refused(detail) = answer else {
             panic!("a refusal is an answer");
         };
         assert_eq!(detail.as_ref(), SolveError::MultipleZero.to_string());
-        let response = Problem::solver_refused(detail.as_ref()).into_response();
-        assert_eq!(response.status(), StatusCode::UNPROCESSABLE_ENTITY);
-        let bytes = axum::body::to_bytes(response.into_body(), usize::MAX)
-            .await
-            .unwrap();
-        let problem: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
-        assert_eq!(problem["type"], "urn:head-impact:problem:solver-refused");
-        assert_eq!(
-            problem["title"],
-            "The solver cannot give a trustworthy answer for these parameters"
-        );
     }
 }

@@ -14,8 +14,8 @@
 //!   `application/x-ndjson` stream of a batch sends.
 
 use super::cache::{Answer, InternalError, Solved, Tier};
-use super::pool::counted;
-use super::state::AppState;
+use super::core::Engine;
+use super::permits::counted;
 use crate::contract::{Problem, ProblemKind};
 use crate::domain::ImpactCase;
 use std::collections::HashMap;
@@ -104,7 +104,7 @@ struct Job {
 /// Returns when every report is sent (or the receiver has gone away: then the remaining
 /// chunks are not started).
 pub async fn solve_jobs(
-    state: &AppState,
+    engine: &Engine,
     jobs: Vec<Result<ImpactCase, Problem>>,
     sink: mpsc::UnboundedSender<ItemReport>,
 ) {
@@ -134,8 +134,8 @@ pub async fn solve_jobs(
         }
     }
     drop(position);
-    let cache = &state.inner.cache;
-    let metrics = &state.inner.metrics;
+    let cache = engine.cache();
+    let metrics = engine.metrics();
     let mut misses = Vec::new();
     let keys: Vec<Arc<ImpactCase>> = distinct.iter().map(|job| job.request.clone()).collect();
     let found = cache.get_many(&keys).await;
@@ -154,14 +154,14 @@ pub async fn solve_jobs(
     if misses.is_empty() {
         return;
     }
-    let workers = state.inner.solver_concurrency.min(misses.len()).max(1);
+    let workers = engine.solver_concurrency().min(misses.len()).max(1);
     let chunk = misses.len().div_ceil(workers * 4).clamp(1, MAX_CHUNK);
     let misses = Arc::new(misses);
     let next = Arc::new(AtomicUsize::new(0));
     let mut pool = tokio::task::JoinSet::new();
     for _ in 0..workers {
         pool.spawn(worker(
-            state.clone(),
+            engine.clone(),
             misses.clone(),
             next.clone(),
             chunk,
@@ -179,7 +179,7 @@ pub async fn solve_jobs(
 /// Takes chunks of `jobs` until none is left: each chunk is solved on the blocking pool under
 /// one solver permit, its reports sent as each item is done, its answers cached.
 async fn worker(
-    state: AppState,
+    engine: Engine,
     jobs: Arc<Vec<Job>>,
     next: Arc<AtomicUsize>,
     chunk: usize,
@@ -189,7 +189,7 @@ async fn worker(
         if sink.is_closed() || next.load(Ordering::Relaxed) >= jobs.len() {
             return;
         }
-        let Ok(permit) = state.solver_permit().await else {
+        let Ok(permit) = engine.solver_permit().await else {
             tracing::error!("solver pool closed");
             return;
         };
@@ -199,7 +199,7 @@ async fn worker(
         }
         let end = (start + chunk).min(jobs.len());
         let (chunk_jobs, metrics, chunk_sink) =
-            (jobs.clone(), state.inner.metrics.clone(), sink.clone());
+            (jobs.clone(), engine.metrics_handle(), sink.clone());
         let solved = tokio::task::spawn_blocking(move || {
             let _permit = permit;
             let mut answers = Vec::with_capacity(end - start);
@@ -218,7 +218,7 @@ async fn worker(
             Ok(answers) => {
                 for (job, answer) in jobs[start..end].iter().zip(answers) {
                     if let Some(answer) = answer {
-                        state.inner.cache.insert(job.request.clone(), answer).await;
+                        engine.cache().insert(job.request.clone(), answer).await;
                     }
                 }
             }
@@ -254,12 +254,12 @@ fn report(index: usize, answer: Result<Answer, InternalError>, cache: Tier) -> I
 
 /// Solves `jobs` and returns the reports in item order.
 pub async fn solve_in_order(
-    state: &AppState,
+    engine: &Engine,
     jobs: Vec<Result<ImpactCase, Problem>>,
 ) -> Vec<ItemReport> {
     let count = jobs.len();
     let (sink, mut reports) = mpsc::unbounded_channel();
-    solve_jobs(state, jobs, sink).await;
+    solve_jobs(engine, jobs, sink).await;
     let mut slots: Vec<Option<ItemReport>> = vec![None; count];
     while let Some(report) = reports.recv().await {
         let index = report.index;

@@ -8,8 +8,8 @@
 //! the answers stops the reading of its body too (TCP back-pressure), instead of letting
 //! answers pile up. `head-impact batch` runs the same pipeline on standard input.
 
+use super::core::{deadline_after, within, Deadline, Engine};
 use super::jobs::solve_jobs;
-use super::state::AppState;
 use crate::contract::many::BatchItemFailed;
 use crate::contract::Problem;
 use crate::service::ndjson::{line_items, stream_cut, Line, LineSplitter, StreamCut};
@@ -19,7 +19,6 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::{mpsc, Notify, Semaphore};
-use tokio::time::Instant;
 
 /// Most lines of one group.
 pub const GROUP_LINES: usize = 256;
@@ -41,24 +40,27 @@ pub struct StreamEnd {
 
 /// Reads request lines from `chunks` (each line at most `line_limit` bytes) and sends one
 /// answer line (`BatchItem` JSON and `\n`) per request line to `answers`, in order of
-/// completion. Stops reading at `timeout` after the start or when `answers` is closed; a
-/// stream cut short ends with a line naming the first index not answered.
+/// completion. Stops reading at `timeout` after the start (`None`: at the end of the input)
+/// or when `answers` is closed; a stream cut short ends with a line naming the first index
+/// not answered.
 pub async fn solve_stream<S, E>(
-    state: AppState,
+    engine: Engine,
     chunks: S,
     line_limit: usize,
-    timeout: Duration,
+    timeout: Option<Duration>,
     answers: mpsc::Sender<Vec<u8>>,
 ) -> StreamEnd
 where
     S: Stream<Item = Result<Bytes, E>> + Unpin,
     E: std::fmt::Display,
 {
-    let deadline = Instant::now() + timeout;
-    let limit_ms = u64::try_from(timeout.as_millis()).unwrap_or(u64::MAX);
+    let deadline = deadline_after(timeout);
+    let limit_ms = timeout.map_or(u64::MAX, |t| {
+        u64::try_from(t.as_millis()).unwrap_or(u64::MAX)
+    });
     let mut chunks = chunks;
     let mut out = Dispatcher {
-        state,
+        engine,
         groups: Arc::new(Semaphore::new(GROUPS_IN_FLIGHT)),
         group_done: Arc::new(Notify::new()),
         answers,
@@ -74,9 +76,9 @@ where
     while !ended && !out.answers.is_closed() {
         // Wait for input only with nothing to solve; otherwise take what has already come.
         let next = if group.is_empty() {
-            match tokio::time::timeout_at(deadline, chunks.next()).await {
-                Ok(next) => next,
-                Err(_) => {
+            match within(deadline, chunks.next()).await {
+                Some(next) => next,
+                None => {
                     cut = Some(StreamCut::Timeout { limit_ms });
                     break;
                 }
@@ -89,7 +91,7 @@ where
             let ready = match chunks.next().now_or_never() {
                 Some(next) => Some(next),
                 None if busy => tokio::select! {
-                    next = tokio::time::timeout_at(deadline, chunks.next()) => next.ok(),
+                    next = within(deadline, chunks.next()) => next,
                     () = out.group_done.notified() => None,
                 },
                 None => None,
@@ -141,7 +143,7 @@ where
 
 /// Sends groups of lines off to be solved, and their answers to the client.
 struct Dispatcher {
-    state: AppState,
+    engine: Engine,
     /// One permit a group being solved ([`GROUPS_IN_FLIGHT`]).
     groups: Arc<Semaphore>,
     /// Notified as each group is done.
@@ -152,7 +154,7 @@ struct Dispatcher {
     /// Index of the next line to be sent off.
     first_index: usize,
     line_limit: usize,
-    deadline: Instant,
+    deadline: Deadline,
 }
 
 impl Dispatcher {
@@ -166,13 +168,13 @@ impl Dispatcher {
         let Ok(slot) = self.groups.clone().acquire_owned().await else {
             return;
         };
-        let (state, answers) = (self.state.clone(), self.answers.clone());
+        let (engine, answers) = (self.engine.clone(), self.answers.clone());
         let (answered, group_done) = (self.answered.clone(), self.group_done.clone());
         let (line_limit, deadline) = (self.line_limit, self.deadline);
         tokio::spawn(async move {
-            let parser = state.clone();
+            let parser = engine.clone();
             let jobs = match tokio::task::spawn_blocking(move || {
-                line_items(&lines, &parser.inner.contract, line_limit)
+                line_items(&lines, parser.contract(), line_limit)
             })
             .await
             {
@@ -183,16 +185,13 @@ impl Dispatcher {
                 }
             };
             let (sink, mut reports) = mpsc::unbounded_channel();
-            let solver_state = state.clone();
-            let solving = tokio::spawn(async move { solve_jobs(&solver_state, jobs, sink).await });
+            let solver = engine.clone();
+            let solving = tokio::spawn(async move { solve_jobs(&solver, jobs, sink).await });
             while let Some(mut report) = reports.recv().await {
                 report.index += offset;
                 let line = report.to_line();
                 // A client that stops reading is given until the deadline, no longer.
-                if !matches!(
-                    tokio::time::timeout_at(deadline, answers.send(line)).await,
-                    Ok(Ok(()))
-                ) {
+                if !matches!(within(deadline, answers.send(line)).await, Some(Ok(()))) {
                     break;
                 }
                 answered.fetch_add(1, Ordering::Relaxed);

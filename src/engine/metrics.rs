@@ -1,95 +1,23 @@
-//! Prometheus metrics: a [`prometheus_client`] registry, exposed in the Prometheus text format
-//! (version 0.0.4).
+//! The service's metrics: a [`prometheus_client`] registry written in the Prometheus text
+//! format (version 0.0.4), which `GET /metrics` exposes.
 //!
 //! The hot path is atomics only: counters are `prometheus_client` counters, and the latency
-//! histograms are `AtomicHistogram`s (one `fetch_add` per bucket hit and a compare-and-swap
-//! on the sum) rather than `prometheus_client`'s histogram, which takes a mutex per
-//! observation. The per-request series live in one map under a read-write lock: a request
-//! takes the read lock (the write lock only the first time its route, method and status are
-//! seen), as it took the map's mutex before.
+//! histograms are [`AtomicHistogram`]s. The per-request series (labelled by the caller's route
+//! template, method and status) live in one map under a read-write lock: a request takes the
+//! read lock, and the write lock only the first time its labels are seen.
 
-use prometheus_client::collector::Collector;
-use prometheus_client::encoding::{
-    prometheus_text, DescriptorEncoder, EncodeLabelSet, EncodeMetric, MetricEncoder,
-};
+use super::histogram::{AtomicHistogram, SharedHistogram};
+use super::process::ProcessCollector;
+use prometheus_client::encoding::{prometheus_text, EncodeLabelSet, EncodeMetric, MetricEncoder};
 use prometheus_client::metrics::counter::{ConstCounter, Counter};
-use prometheus_client::metrics::gauge::{ConstGauge, Gauge};
+use prometheus_client::metrics::gauge::Gauge;
 use prometheus_client::metrics::info::Info;
 use prometheus_client::metrics::MetricType;
 use prometheus_client::registry::Registry;
 use std::hash::{Hash, Hasher, RandomState};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::AtomicU64;
 use std::sync::{Arc, RwLock};
 use std::time::Duration;
-
-/// Upper bounds (s) of the latency histogram buckets, for requests and solves alike.
-const BUCKETS: [f64; 19] = [
-    1e-5, 2.5e-5, 5e-5, 1e-4, 2.5e-4, 5e-4, 1e-3, 2.5e-3, 5e-3, 1e-2, 2.5e-2, 5e-2, 0.1, 0.25, 0.5,
-    1.0, 2.5, 5.0, 10.0,
-];
-
-/// A latency histogram of [`BUCKETS`] updated with atomics alone.
-///
-/// Its count is the sum of its buckets, so `_count` and the `+Inf` bucket always agree; the sum
-/// of a scrape may miss an observation whose bucket it already counts.
-#[derive(Debug, Default)]
-struct AtomicHistogram {
-    /// Non-cumulative counts per bucket; the last slot is +Inf.
-    counts: [AtomicU64; BUCKETS.len() + 1],
-    /// The sum of the observations, as `f64` bits.
-    sum_bits: AtomicU64,
-}
-
-impl AtomicHistogram {
-    fn observe(&self, seconds: f64) {
-        let slot = BUCKETS
-            .iter()
-            .position(|&b| seconds <= b)
-            .unwrap_or(BUCKETS.len());
-        self.counts[slot].fetch_add(1, Ordering::Relaxed);
-        let _ = self
-            .sum_bits
-            .fetch_update(Ordering::Relaxed, Ordering::Relaxed, |bits| {
-                Some((f64::from_bits(bits) + seconds).to_bits())
-            });
-    }
-
-    /// (upper bound, non-cumulative count) per bucket, +Inf last.
-    fn buckets(&self) -> [(f64, u64); BUCKETS.len() + 1] {
-        std::array::from_fn(|i| {
-            let bound = BUCKETS.get(i).copied().unwrap_or(f64::INFINITY);
-            (bound, self.counts[i].load(Ordering::Relaxed))
-        })
-    }
-
-    fn count(&self) -> u64 {
-        self.counts.iter().map(|c| c.load(Ordering::Relaxed)).sum()
-    }
-
-    fn encode_into(&self, mut encoder: MetricEncoder) -> Result<(), std::fmt::Error> {
-        let buckets = self.buckets();
-        let count = buckets.iter().map(|(_, n)| n).sum();
-        let sum = f64::from_bits(self.sum_bits.load(Ordering::Relaxed));
-        encoder.encode_histogram::<NoExemplar>(sum, count, &buckets, None)
-    }
-}
-
-/// The label set of a histogram without exemplars (a type for `encode_histogram`).
-type NoExemplar = [(&'static str, &'static str); 0];
-
-/// The solver's histogram, shared by [`Metrics`] and its registry.
-#[derive(Debug, Clone, Default)]
-struct SharedHistogram(Arc<AtomicHistogram>);
-
-impl EncodeMetric for SharedHistogram {
-    fn encode(&self, encoder: MetricEncoder) -> Result<(), std::fmt::Error> {
-        self.0.encode_into(encoder)
-    }
-
-    fn metric_type(&self) -> MetricType {
-        MetricType::Histogram
-    }
-}
 
 /// Key of the per-request series: route template, method, status.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
@@ -490,157 +418,6 @@ impl Metrics {
     }
 }
 
-/// The standard `process_*` metrics, read from `/proc/self` at each scrape (Linux only; a
-/// figure that cannot be read is left out).
-#[derive(Debug)]
-struct ProcessCollector;
-
-/// Clock ticks per second of `/proc/*/stat`: the kernel's USER_HZ, 100 on every Linux
-/// architecture this builds for (Prometheus' Go procfs assumes the same).
-const USER_HZ: f64 = 100.0;
-
-/// What one scrape read about the process.
-#[derive(Debug, Default, PartialEq)]
-struct ProcessFigures {
-    cpu_seconds: Option<f64>,
-    resident_memory_bytes: Option<u64>,
-    open_fds: Option<u64>,
-    max_fds: Option<u64>,
-    start_time_seconds: Option<f64>,
-    threads: Option<u64>,
-}
-
-impl ProcessFigures {
-    fn read() -> Self {
-        let read = |path: &str| std::fs::read_to_string(path).ok();
-        let stat = read("/proc/self/stat");
-        let stat = stat.as_deref().map(parse_stat).unwrap_or_default();
-        let boot_time = read("/proc/stat").as_deref().and_then(parse_boot_time);
-        ProcessFigures {
-            cpu_seconds: stat.cpu_ticks.map(|t| t as f64 / USER_HZ),
-            resident_memory_bytes: read("/proc/self/status")
-                .as_deref()
-                .and_then(parse_resident_bytes),
-            open_fds: std::fs::read_dir("/proc/self/fd")
-                .ok()
-                .map(|d| d.count() as u64),
-            max_fds: read("/proc/self/limits").as_deref().and_then(parse_max_fds),
-            start_time_seconds: stat
-                .start_ticks
-                .zip(boot_time)
-                .map(|(t, boot)| boot as f64 + t as f64 / USER_HZ),
-            threads: stat.threads,
-        }
-    }
-}
-
-/// The fields of `/proc/self/stat` used here.
-#[derive(Debug, Default, PartialEq)]
-struct Stat {
-    /// utime + stime.
-    cpu_ticks: Option<u64>,
-    threads: Option<u64>,
-    /// Start after boot.
-    start_ticks: Option<u64>,
-}
-
-fn parse_stat(text: &str) -> Stat {
-    // The command name (field 2) is in parentheses and may hold spaces or ')'.
-    let Some((_, rest)) = text.rsplit_once(')') else {
-        return Stat::default();
-    };
-    // rest[0] is field 3 (state): field n is rest[n - 3].
-    let fields: Vec<&str> = rest.split_whitespace().collect();
-    let field = |n: usize| fields.get(n - 3).and_then(|f| f.parse::<u64>().ok());
-    Stat {
-        cpu_ticks: field(14).zip(field(15)).map(|(u, s)| u + s),
-        threads: field(20),
-        start_ticks: field(22),
-    }
-}
-
-fn parse_boot_time(text: &str) -> Option<u64> {
-    text.lines()
-        .find_map(|l| l.strip_prefix("btime "))
-        .and_then(|v| v.trim().parse().ok())
-}
-
-fn parse_resident_bytes(text: &str) -> Option<u64> {
-    let kib = text.lines().find_map(|l| l.strip_prefix("VmRSS:"))?;
-    let kib: u64 = kib.trim().strip_suffix("kB")?.trim().parse().ok()?;
-    Some(kib * 1024)
-}
-
-fn parse_max_fds(text: &str) -> Option<u64> {
-    let rest = text
-        .lines()
-        .find_map(|l| l.strip_prefix("Max open files"))?;
-    // Soft limit, hard limit, unit; "unlimited" is no number to report.
-    rest.split_whitespace().next()?.parse().ok()
-}
-
-impl Collector for ProcessCollector {
-    fn encode(&self, mut encoder: DescriptorEncoder) -> Result<(), std::fmt::Error> {
-        let p = ProcessFigures::read();
-        if let Some(v) = p.cpu_seconds {
-            let metric = ConstCounter::new(v);
-            metric.encode(encoder.encode_descriptor(
-                "process_cpu_seconds",
-                "Total user and system CPU time spent in seconds.",
-                None,
-                metric.metric_type(),
-            )?)?;
-        }
-        let gauges = [
-            (
-                "process_resident_memory_bytes",
-                "Resident memory size in bytes.",
-                p.resident_memory_bytes,
-            ),
-            (
-                "process_open_fds",
-                "Number of open file descriptors.",
-                p.open_fds,
-            ),
-            (
-                "process_max_fds",
-                "Maximum number of open file descriptors.",
-                p.max_fds,
-            ),
-        ];
-        for (name, help, value) in gauges {
-            if let Some(v) = value {
-                let metric = ConstGauge::new(v);
-                metric.encode(encoder.encode_descriptor(
-                    name,
-                    help,
-                    None,
-                    metric.metric_type(),
-                )?)?;
-            }
-        }
-        if let Some(v) = p.start_time_seconds {
-            let metric = ConstGauge::new(v);
-            metric.encode(encoder.encode_descriptor(
-                "process_start_time_seconds",
-                "Start time of the process since unix epoch in seconds.",
-                None,
-                metric.metric_type(),
-            )?)?;
-        }
-        if let Some(v) = p.threads {
-            let metric = ConstGauge::new(v);
-            metric.encode(encoder.encode_descriptor(
-                "process_threads",
-                "Number of OS threads in the process.",
-                None,
-                metric.metric_type(),
-            )?)?;
-        }
-        Ok(())
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -784,37 +561,6 @@ mod tests {
         // Sum of 0..1000 µs, four times.
         let sum = value("head_impact_solver_duration_seconds_sum");
         assert!((sum - 4.0 * 0.4995).abs() < 1e-9, "{sum}");
-    }
-
-    #[test]
-    fn proc_files_parse() {
-        let stat = "4242 (my (odd) name) S 1 2 3 4 5 6 7 8 9 10 150 50 0 0 20 0 7 0 12345 999 321";
-        assert_eq!(
-            parse_stat(stat),
-            Stat {
-                cpu_ticks: Some(200),
-                threads: Some(7),
-                start_ticks: Some(12345),
-            }
-        );
-        assert_eq!(parse_stat("garbage"), Stat::default());
-        assert_eq!(
-            parse_boot_time("cpu 1 2\nbtime 1700000000\n"),
-            Some(1_700_000_000)
-        );
-        assert_eq!(
-            parse_resident_bytes("Name:\tx\nVmRSS:\t   2048 kB\n"),
-            Some(2048 * 1024)
-        );
-        let limits = "Limit                     Soft Limit           Hard Limit           Units\n\
-                      Max open files            1024                 524288               files\n";
-        assert_eq!(parse_max_fds(limits), Some(1024));
-        assert_eq!(
-            parse_max_fds(
-                "Max open files            unlimited            unlimited            files\n"
-            ),
-            None
-        );
     }
 
     #[cfg(target_os = "linux")]
