@@ -72,7 +72,7 @@ awk -v d="${cpu_per[distinct]}" -v b="${cpu_per[batch]}" -v p="$p50_us" -v q="$b
   printf "server CPU per uncached POST /impact = %.1f us = %.2f x in-process impact (%.1f us median, one thread; target <= 1.5), %.2f x with every core busy (%.1f us)\n", d, d/p, p, d/q, q;
   printf "server CPU per batch item            = %.1f us = %.2f x in-process impact (target <= 1.3), %.2f x with every core busy\n", b, b/p, b/q;
   # The cost beyond the computation as an absolute figure: a ratio to the computation rises
-  # whenever the computation gets faster (docs/performance.md, "Against targets 2 and 3").
+  # whenever the computation gets faster (docs/performance.md, "HTTP load").
   printf "server CPU beyond the in-process impact (one thread) = %.1f us per uncached POST /impact, %.1f us per batch item\n", d - p, b - p;
 }'
 
