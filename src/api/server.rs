@@ -38,8 +38,7 @@ pub struct Application {
 
 /// `configured`, or the descriptor limit minus [`SPARE_DESCRIPTORS`] if that is lower.
 fn connection_cap(configured: usize) -> usize {
-    let soft_limit = crate::engine::process::max_open_files()
-        .and_then(|n| usize::try_from(n).ok());
+    let soft_limit = crate::engine::process::max_open_files().and_then(|n| usize::try_from(n).ok());
     match soft_limit {
         Some(limit) => configured.min(limit.saturating_sub(SPARE_DESCRIPTORS).max(1)),
         None => configured,

@@ -2,6 +2,7 @@
 //! constructor, so a value of these types is always physically admissible.
 
 use super::error::{FieldError, Num};
+use super::fields::{bound_errors, Field, Part};
 
 /// One thin spherical shell, the head (body 1) or the impactor (body 2). SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -24,8 +25,8 @@ impl Shell {
     /// Builds a shell, checking each parameter; `prefix` names the body in error paths.
     ///
     /// # Errors
-    /// One [`FieldError`] per violated rule: every number finite; radius, thickness, density,
-    /// Young's modulus > 0; thickness < radius; -1 < Poisson's ratio < 0.5.
+    /// One [`FieldError`] per violated rule: each number within its bound of the field table
+    /// ([`super::fields::FIELDS`]), then thickness < radius.
     pub fn new(
         prefix: &str,
         radius: f64,
@@ -35,27 +36,20 @@ impl Shell {
         poisson_ratio: f64,
         velocity: f64,
     ) -> Result<Self, Vec<FieldError>> {
-        let mut errors = Vec::new();
+        // Both shells have the rows of the head's names and bounds.
+        let mut errors = bound_errors(
+            prefix,
+            Part::Head,
+            &[
+                radius,
+                thickness,
+                density,
+                youngs_modulus,
+                poisson_ratio,
+                velocity,
+            ],
+        );
         let field = |name: &str| format!("{prefix}.{name}");
-        positive(&mut errors, &field("radius"), radius, "m");
-        positive(&mut errors, &field("thickness"), thickness, "m");
-        positive(&mut errors, &field("density"), density, "kg/m^3");
-        positive(&mut errors, &field("youngs_modulus"), youngs_modulus, "Pa");
-        if !poisson_ratio.is_finite() || poisson_ratio <= -1.0 || poisson_ratio >= 0.5 {
-            errors.push(FieldError::new(
-                field("poisson_ratio"),
-                format!(
-                    "must lie strictly between -1 and 0.5, got {}",
-                    Num(poisson_ratio)
-                ),
-            ));
-        }
-        if !velocity.is_finite() {
-            errors.push(FieldError::new(
-                field("velocity"),
-                "must be a finite number (m/s)",
-            ));
-        }
         if errors.is_empty() && thickness >= radius {
             errors.push(FieldError::new(
                 field("thickness"),
@@ -125,8 +119,8 @@ impl Contact {
     /// Builds the contact law.
     ///
     /// # Errors
-    /// One [`FieldError`] per violated rule: radius > 0, e0 > 0, e_inf >= e0, 0 < gamma <= 1,
-    /// tau_eps > 0, all finite. (The bound radius <= the smaller shell radius is checked by
+    /// One [`FieldError`] per violated rule: each number within its bound of the field table
+    /// ([`super::fields::FIELDS`]), and e_inf >= e0. (The bound radius <= the smaller shell radius is checked by
     /// `Scenario::new`, which knows the shells.)
     pub fn new(
         radius: f64,
@@ -135,31 +129,29 @@ impl Contact {
         gamma: f64,
         tau_eps: f64,
     ) -> Result<Self, Vec<FieldError>> {
-        let mut errors = Vec::new();
-        positive(&mut errors, "contact.radius", radius, "m");
-        positive(&mut errors, "contact.e0", e0, "N/m");
-        if !e_inf.is_finite() {
-            errors.push(FieldError::new(
-                "contact.e_inf",
-                "must be a finite number (N/m)",
-            ));
-        } else if e0.is_finite() && e_inf < e0 {
-            errors.push(FieldError::new(
-                "contact.e_inf",
-                format!(
-                    "must be at least e0 = {} N/m (unrelaxed >= relaxed), got {}",
-                    Num(e0),
-                    Num(e_inf)
+        let mut errors = bound_errors(
+            "contact",
+            Part::Contact,
+            &[radius, e0, e_inf, gamma, tau_eps],
+        );
+        if e_inf.is_finite() && e0.is_finite() && e_inf < e0 {
+            // Listed where e_inf's own error would be.
+            let at = errors
+                .iter()
+                .position(|e| e.field == "contact.gamma" || e.field == "contact.tau_eps")
+                .unwrap_or(errors.len());
+            errors.insert(
+                at,
+                FieldError::new(
+                    Field::ContactEInf.path(),
+                    format!(
+                        "must be at least e0 = {} N/m (unrelaxed >= relaxed), got {}",
+                        Num(e0),
+                        Num(e_inf)
+                    ),
                 ),
-            ));
+            );
         }
-        if !gamma.is_finite() || gamma <= 0.0 || gamma > 1.0 {
-            errors.push(FieldError::new(
-                "contact.gamma",
-                format!("must satisfy 0 < gamma <= 1, got {}", Num(gamma)),
-            ));
-        }
-        positive(&mut errors, "contact.tau_eps", tau_eps, "s");
         if errors.is_empty() {
             Ok(Self {
                 radius,
@@ -192,17 +184,5 @@ impl Contact {
     /// Relaxation time tau_eps (s).
     pub fn tau_eps(&self) -> f64 {
         self.tau_eps
-    }
-}
-
-fn positive(errors: &mut Vec<FieldError>, field: &str, value: f64, unit: &str) {
-    if !value.is_finite() || value <= 0.0 {
-        errors.push(FieldError::new(
-            field,
-            format!(
-                "must be a finite number greater than 0 ({unit}), got {}",
-                Num(value)
-            ),
-        ));
     }
 }

@@ -1,7 +1,6 @@
 //! One validated impact computation: the scenario, the output times and the head mass. Its
 //! equality and hash are the canonical cache key of a request.
 
-use super::bodies::Shell;
 use super::error::{FieldError, Num};
 use super::scenario::Scenario;
 use std::hash::{Hash, Hasher};
@@ -129,8 +128,8 @@ impl ImpactCase {
     pub fn output(&self) -> &OutputSpec {
         &self.output
     }
-    /// The canonical key as a stream of words, without allocating: the scenario's 17 numbers,
-    /// the head mass, then the output options behind a tag (0: grid, 1: times). The same
+    /// The canonical key as a stream of words, without allocating: the scenario's numbers (one
+    /// per row of [`super::FIELDS`]), the head mass, then the output options behind a tag (0: grid, 1: times). The same
     /// parameter set gives the same words in every process, which is what a cache shared by
     /// several processes (Redis) hashes.
     pub fn key_words(&self) -> impl Iterator<Item = u64> + '_ {
@@ -143,11 +142,11 @@ impl ImpactCase {
             OutputSpec::Times(times) => (1, [times.len() as u64, 0], times),
         };
         scenario_bits(&self.scenario)
-            .into_iter()
             .chain([canonical_bits(self.head_mass.0), tag])
             .chain(grid)
             .chain(times.iter().map(|&t| canonical_bits(t)))
-            // Only when asked for, so that every other key is as before.
+            // A word only when asked for: the keys without it stay those of the answers
+            // already cached (in Redis too).
             .chain(self.sensitivities.then_some(SENSITIVITIES_TAG))
     }
 }
@@ -175,31 +174,7 @@ fn canonical_bits(x: f64) -> u64 {
     }
 }
 
-/// The scenario's 17 numbers as canonical bits.
-fn scenario_bits(scenario: &Scenario) -> [u64; 17] {
-    let s = |x: &Shell| {
-        [
-            x.radius,
-            x.thickness,
-            x.density,
-            x.youngs_modulus,
-            x.poisson_ratio,
-            x.velocity,
-        ]
-    };
-    let mut out = [0u64; 17];
-    let values = s(&scenario.head)
-        .into_iter()
-        .chain(s(&scenario.impactor))
-        .chain([
-            scenario.contact.radius,
-            scenario.contact.e0,
-            scenario.contact.e_inf,
-            scenario.contact.gamma,
-            scenario.contact.tau_eps,
-        ]);
-    for (slot, v) in out.iter_mut().zip(values) {
-        *slot = canonical_bits(v);
-    }
-    out
+/// The scenario's numbers as canonical bits, one per row of the field table.
+fn scenario_bits(scenario: &Scenario) -> impl Iterator<Item = u64> {
+    scenario.values().into_iter().map(canonical_bits)
 }

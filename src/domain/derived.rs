@@ -11,6 +11,7 @@
 
 use super::bodies::{Contact, Shell};
 use super::error::{FieldError, Num};
+use super::fields::Field;
 use std::f64::consts::PI;
 
 /// Derived quantities of one body.
@@ -115,7 +116,7 @@ pub(super) fn check_representable(
     let slowest = derived.head.transverse_wave_speed;
     if errors.is_empty() && !(antipode.is_finite() && (antipode / slowest).is_finite()) {
         errors.push(FieldError::new(
-            "head.radius",
+            Field::HeadRadius.path(),
             "the antipode arrival time pi R / c of the head waves overflows; head.radius, \
              head.youngs_modulus and head.density are too extreme together",
         ));
@@ -125,13 +126,13 @@ pub(super) fn check_representable(
         && !(omega_sum.is_finite() && (omega_sum.sqrt() * contact.tau_eps).is_finite())
     {
         errors.push(FieldError::new(
-            "contact.e_inf",
+            Field::ContactEInf.path(),
             "Omega_inf1^2 + Omega_inf2^2 = e_inf (1/m1 + 1/m2) overflows",
         ));
     }
     if !(derived.tau_sigma.is_finite() && derived.tau_sigma > 0.0) {
         errors.push(FieldError::new(
-            "contact.gamma",
+            Field::ContactGamma.path(),
             format!(
                 "tau_sigma = tau_eps (e_inf/e0)^(1/gamma) = {} s is not representable; \
                  raise gamma or bring e_inf closer to e0",

@@ -4,17 +4,20 @@
 //! [`Contact`] law between them; an [`ImpactCase`] adds the output times and the head mass.
 //! Every constructor returns `Result` with [`FieldError`]s that name the offending field by its
 //! JSON path (`head.thickness`, `contact.gamma`, ...), so a value of these types is always
-//! physically admissible and every derived quantity of it is finite. No serde, no HTTP: the
+//! physically admissible and every derived quantity of it is finite. The scenario's numeric
+//! fields are listed once, in [`FIELDS`]. No serde, no HTTP: the
 //! request contract lives in [`crate::contract`].
 
 mod bodies;
 mod case;
 mod derived;
 mod error;
+mod fields;
 mod scenario;
 
 pub use bodies::{Contact, Shell};
 pub use case::{HeadMass, ImpactCase, OutputSpec};
 pub use derived::{BodyDerived, Derived};
 pub use error::{FieldError, Num};
+pub use fields::{Bound, Field, FieldSpec, Part, FIELDS};
 pub use scenario::Scenario;

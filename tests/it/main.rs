@@ -7,12 +7,14 @@
 //! - [`validation`]: request validation below HTTP.
 //! - [`fuzz_fields`]: solver fuzzing below HTTP.
 //! - [`severity`]: the injury criteria below HTTP.
+//! - [`fields`]: the field table against the domain, the cache key and the answers.
 //! - [`fit`]: the parameter fit below HTTP.
 //! - [`sensitivities`]: the exact derivatives of POST /impact against central differences.
 
 mod common;
 
 mod api;
+mod fields;
 mod fit;
 mod fuzz_fields;
 mod independent;
