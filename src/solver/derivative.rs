@@ -37,8 +37,10 @@
 //! field that changes the two bodies' damping rates differently when they are equal (the
 //! reduced transform of equal bodies has divided out their common factor).
 
+use super::decay::decay;
 use super::quadrature::{window_pole_sums, Window, WindowNumber};
-use super::{decay::decay, Solution, Summary, NEGLIGIBLE_DECAY};
+use super::solution::{Jet, Solution, NEGLIGIBLE_DECAY};
+use super::summary::Summary;
 use crate::domain::Scenario;
 use num_complex::Complex64;
 use std::f64::consts::PI;
@@ -554,7 +556,7 @@ struct PoleDerivative {
 /// The parameter-independent part of the derivatives at one time ([`ForceDerivatives::probe`]).
 struct Probe {
     t: f64,
-    jet: super::Jet,
+    jet: Jet,
     gradient: [[f64; THETA]; 3],
     integral: f64,
 }
@@ -779,7 +781,7 @@ impl ForceDerivatives<'_> {
                 (solution.jet(tau), self.theta_gradient(tau))
             } else {
                 (
-                    super::Jet {
+                    Jet {
                         value: 0.0,
                         slope: 0.0,
                         curvature: 0.0,

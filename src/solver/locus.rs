@@ -25,9 +25,9 @@
 //! "no complex pole on the principal sheet" is bisected between samples where it changes, and
 //! an interval that opens and closes between two samples is not seen.
 
+use super::error::SolveError;
 use super::roots;
 use super::transform::Transform;
-use super::SolveError;
 use num_complex::Complex64;
 
 /// One swept family of transforms: the transform at a parameter value, and the factor that
@@ -78,7 +78,7 @@ pub struct Physical {
 impl Physical {
     /// The family of `scenario` with its tau_eps replaced by the swept value.
     pub fn new(scenario: &crate::domain::Scenario) -> Self {
-        let (_, omega) = super::scaled_transform(scenario, scenario.contact().tau_eps());
+        let (_, omega) = super::solution::scaled_transform(scenario, scenario.contact().tau_eps());
         Self {
             scenario: *scenario,
             omega,
@@ -88,7 +88,7 @@ impl Physical {
 
 impl Family for Physical {
     fn at(&self, tau_eps: f64) -> Transform {
-        super::scaled_transform(&self.scenario, tau_eps).0
+        super::solution::scaled_transform(&self.scenario, tau_eps).0
     }
     fn unit(&self) -> f64 {
         self.omega

@@ -18,8 +18,8 @@
 //! far tails are trimmed from each end while the dropped weight stays below 5e-15 of the
 //! force's size (|e^{-s tau}| <= 1 makes that a bound on the change of G).
 
+use super::error::SolveError;
 use super::transform::Transform;
-use super::SolveError;
 
 #[allow(clippy::excessive_precision)] // the published 33-digit values
 /// Kronrod nodes (the odd ones, from the end, are the 7-point Gauss nodes) on [-1, 1].

@@ -18,8 +18,8 @@
 //!
 //! For gamma = 1, f_hat is a polynomial (no cut) and all its roots are found by Aberth's method.
 
+use super::error::SolveError;
 use super::transform::{modulus, polynomial_and_derivative, Transform};
-use super::SolveError;
 use num_complex::Complex64;
 use std::f64::consts::PI;
 

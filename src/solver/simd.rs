@@ -22,15 +22,16 @@ use std::sync::LazyLock;
 /// The instruction set detected, once.
 static ARCH: LazyLock<pulp::Arch> = LazyLock::new(pulp::Arch::new);
 
-/// Declares a kernel: `Name { field: Type, .. } -> Output { body }`, the body seeing the
-/// fields as variables. Run it with [`vectorised`].
+/// Declares a kernel: `[visibility] Name { field: Type, .. } -> Output { body }`, the body
+/// seeing the fields as variables; a visibility applies to the struct and its fields, so that
+/// another file can run the kernel. Run it with [`vectorised`].
 macro_rules! kernel {
     (
         $(#[$doc:meta])*
-        $name:ident $(<$lt:lifetime>)? { $($field:ident: $ty:ty),* $(,)? } -> $out:ty $body:block
+        $vis:vis $name:ident $(<$lt:lifetime>)? { $($field:ident: $ty:ty),* $(,)? } -> $out:ty $body:block
     ) => {
         $(#[$doc])*
-        struct $name $(<$lt>)? { $($field: $ty),* }
+        $vis struct $name $(<$lt>)? { $($vis $field: $ty),* }
 
         impl $(<$lt>)? pulp::WithSimd for $name $(<$lt>)? {
             type Output = $out;
@@ -56,7 +57,7 @@ pub(crate) fn vectorised<K: pulp::WithSimd>(kernel: K) -> K::Output {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use crate::domain::{Contact, Scenario, Shell};
     use crate::solver::Solution;
     use std::cell::Cell;
