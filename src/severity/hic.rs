@@ -73,8 +73,8 @@
 //! samples). Only blocks holding a window of length <= L are made, O(n k / m + n) of them of
 //! m cells on each level, so the worst case is O(n k) blocks, that of the full search.
 //!
-//! `exact_hic_by_rows` is the previous search (cells row by row with cruder bounds), kept as
-//! the oracle of the tests.
+//! `exact_hic_by_rows` is a simpler search (cells row by row with cruder bounds), the oracle
+//! of the tests.
 
 /// One HIC result: the value and the window that attains it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -421,8 +421,8 @@ fn fill_peaks(peak: &mut [f64], value: &[f64], node: usize, lo: usize, hi: usize
     top
 }
 
-/// The previous exact search, row by row over every cell within one window (O(n k), k the
-/// number of segments in one window): kept as the oracle of the tests and benches only.
+/// A simpler exact search, row by row over every cell within one window (O(n k), k the
+/// number of segments in one window): the oracle of the tests and benches only.
 /// Same contract as `exact_hic`.
 #[doc(hidden)]
 pub fn exact_hic_by_rows(time: &[f64], value: &[f64], limit: f64) -> HicWindow {

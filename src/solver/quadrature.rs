@@ -127,7 +127,7 @@ fn panel(h: &Integrand<'_>, lo: f64, hi: f64) -> Panel {
         .sum();
     let raw = (kronrod - gauss).abs();
     let error = if spread > 0.0 && raw > 0.0 {
-        // (200 raw / spread)^1.5, as x sqrt(x): powf was 2 % of impact/256.
+        // (200 raw / spread)^1.5 as x sqrt(x): cheaper than powf, on every panel.
         let ratio = 200.0 * raw / spread;
         spread * (ratio * ratio.sqrt()).min(1.0)
     } else {
@@ -166,7 +166,7 @@ pub(crate) const WINDOW_DISTANCE: f64 = 1e-6;
 /// evaluated in double precision with a relative error of order 1e-16 / (distance from the
 /// zero), so the quadrature's error there falls as the window widens, while the error of the
 /// window's own rules grows with it. Measured on `tests/data/near_lip_cases.json` (largest
-/// error of F, relative to the peak): a single node 1e-7 wide (the first version) 5e-10; the
+/// error of F, relative to the peak): a single node 1e-7 wide 5e-10; the
 /// Gauss rule with the trapezoid on the ends for the rest, at 1e-3 3e-13 (at 1e-2 2e-11); with
 /// [`REGULAR_RULE`] instead, at 3e-3 1e-13, at 5e-3 6e-14, at 1e-2 6e-14 (but the impulse
 /// 1e-13).

@@ -85,7 +85,7 @@ impl Solution {
             return Err(SolveError::NonFinite("summary figure"));
         }
         // F rises from 0 with slope E_inf dV > 0, so a peak <= 0 is cancellation, not physics
-        // (seen for wave speeds near 1e48 m/s, where the force is rounding noise).
+        // (as for wave speeds near 1e48 m/s, where the force is rounding noise).
         if summary.peak_force <= 0.0 {
             return Err(SolveError::Accuracy("peak force"));
         }
