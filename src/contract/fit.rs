@@ -5,7 +5,7 @@ use super::answer::ImpactResponse;
 use super::check::Validator;
 use super::impact::{in_document_order, parse_json, touches, ContactParameters, RequestError};
 use super::impact::{ImpactRequest, ShellParameters};
-use crate::domain::{FieldError, ImpactCase, Num};
+use crate::domain::{Field, FieldError, ImpactCase, Num};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use utoipa::ToSchema;
@@ -27,15 +27,20 @@ pub enum FitField {
 }
 
 impl FitField {
+    /// The field's row of the scenario's field table.
+    pub fn field(self) -> Field {
+        match self {
+            FitField::Radius => Field::ContactRadius,
+            FitField::E0 => Field::ContactE0,
+            FitField::EInf => Field::ContactEInf,
+            FitField::Gamma => Field::ContactGamma,
+            FitField::TauEps => Field::ContactTauEps,
+        }
+    }
+
     /// The field's name in `contact`.
     pub fn name(self) -> &'static str {
-        match self {
-            FitField::Radius => "radius",
-            FitField::E0 => "e0",
-            FitField::EInf => "e_inf",
-            FitField::Gamma => "gamma",
-            FitField::TauEps => "tau_eps",
-        }
+        self.field().spec().name
     }
 }
 

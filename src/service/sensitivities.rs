@@ -45,7 +45,7 @@ pub fn sensitivities(
     let integrals = derivatives.integrals(&Parameter::ALL, hic15.t1, hic15.t2);
     for ((parameter, d), dj) in Parameter::ALL.into_iter().zip(figures).zip(integrals) {
         let path = parameter.path().to_owned();
-        let x = parameter.value(scenario);
+        let x = scenario.get(parameter);
         out.peak_force.insert(
             path.clone(),
             entry(d.map(|d| d.peak_force), x, summary.peak_force),

@@ -9,7 +9,7 @@
 //! ```
 
 use super::dual::{Real, THETA};
-use super::parameter::Parameter;
+use crate::domain::Field as Parameter;
 use crate::domain::Scenario;
 use std::f64::consts::PI;
 

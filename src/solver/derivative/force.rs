@@ -10,7 +10,7 @@
 use super::chain::{theta_of, Tangent};
 use super::coefficients::Coefficients;
 use super::dual::{Dual, B1, B2, GAMMA, THETA, XI, ZERO};
-use super::parameter::Parameter;
+use crate::domain::Field as Parameter;
 use crate::domain::Scenario;
 use crate::solver::decay::decay;
 use crate::solver::solution::{Jet, Solution, NEGLIGIBLE_DECAY};
@@ -404,7 +404,7 @@ mod tests {
     /// Central differences of the solver's model force, step `relative` of the value (or of 1
     /// for the velocities).
     fn central(s: &Scenario, p: Parameter, times: &[f64], relative: f64) -> Vec<f64> {
-        let x = p.value(s);
+        let x = s.get(p);
         let step = relative * if x == 0.0 { 1.0 } else { x.abs() };
         let up = Solution::new(&with(s, p, x + step)).unwrap();
         let down = Solution::new(&with(s, p, x - step)).unwrap();
@@ -446,7 +446,7 @@ mod tests {
                 assert!(p == Parameter::ContactGamma && s.contact().gamma() == 1.0);
                 continue;
             };
-            let x = p.value(s);
+            let x = s.get(p);
             let step = 1e-5 * if x == 0.0 { 1.0 } else { x.abs() };
             let figures = |value: f64| {
                 let s = with(s, p, value);

@@ -41,9 +41,9 @@ mod chain;
 mod coefficients;
 mod dual;
 mod force;
-mod parameter;
 mod summary;
 
+/// A numeric field the force depends on: a row of the scenario's field table.
+pub use crate::domain::Field as Parameter;
 pub use force::ForceDerivatives;
-pub use parameter::Parameter;
 pub use summary::SummaryDerivatives;

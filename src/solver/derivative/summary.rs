@@ -11,7 +11,7 @@
 use super::chain::Tangent;
 use super::dual::{B2, THETA};
 use super::force::ForceDerivatives;
-use super::parameter::Parameter;
+use crate::domain::Field as Parameter;
 use crate::solver::decay::decay;
 use crate::solver::solution::{Jet, NEGLIGIBLE_DECAY};
 use crate::solver::summary::Summary;
