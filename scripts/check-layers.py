@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Checks that the crate's layers import one way and that no two files import each other.
 
-Layers, lowest first: domain, solver, severity, contract, plot, service, config, api, main
+Layers, lowest first: math (imports nothing of the crate), domain, solver, severity, contract, plot, service, config, api, main
 and cli (the binary's subcommands, beside main; severity may not import solver). A file imports another when it names a path into it
 (`use crate::a::b`, `crate::a::b::Item`, `super::b`); a path through a folder's re-export
 (`crate::domain::Scenario`) counts as an import of the file that defines the item. Exits 1 and
@@ -12,8 +12,8 @@ import sys
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parent.parent / "src"
-RANK = {"domain": 0, "solver": 1, "severity": 2, "contract": 3, "plot": 4, "service": 5,
-        "config": 6, "api": 7, "lib": 8, "main": 9, "cli": 9}
+RANK = {"math": 0, "domain": 1, "solver": 2, "severity": 3, "contract": 4, "plot": 5,
+        "service": 6, "config": 7, "api": 8, "lib": 9, "main": 10, "cli": 10}
 FORBIDDEN = {("severity", "solver")}
 
 

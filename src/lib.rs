@@ -4,6 +4,8 @@
 //! shells whose contact disk obeys a fractional-derivative standard linear solid
 //! (Rossikhin & Shitikova, Cent. Eur. J. Phys. 11 (2013) 760-778). The layers import one way:
 //!
+//! - [`math`]: the error function, the normal distribution, t and chi-square quantiles and
+//!   the seeded random generator (imports nothing of the crate);
 //! - [`domain`]: the scenario in SI units, built valid (no serde, no HTTP);
 //! - [`solver`]: the Laplace-domain solution, its poles and the branch-cut integral;
 //! - [`severity`]: injury criteria of a sampled acceleration pulse;
@@ -17,6 +19,7 @@ pub mod api;
 pub mod config;
 pub mod contract;
 pub mod domain;
+pub mod math;
 pub mod plot;
 pub mod service;
 pub mod severity;

@@ -1,9 +1,7 @@
 //! Seeded Latin hypercube samples of truncated distributions, for `POST /impact/uncertainty`.
 //!
-//! The generator is written here (xoshiro256** seeded through splitmix64, both public-domain
-//! algorithms by Blackman and Vigna) rather than taken from a crate, so that the same request
-//! draws the same values, and gets the same answer byte for byte, whatever a dependency
-//! update does to its streams.
+//! The draws come from [`crate::math::Rng`], whose stream this crate fixes, so that the same
+//! request draws the same values and gets the same answer byte for byte.
 //!
 //! A distribution restricted to the valid range [lo, hi] of its field is sampled directly by
 //! inverse transform: the stratum's uniform u is mapped into [F(lo), F(hi)] and then through
@@ -11,61 +9,7 @@
 //! the untruncated distribution would have put outside the range are counted (u < F(lo) or
 //! u > F(hi)), so that a client sees how much of its distribution the range cut off.
 
-use crate::severity::risk::erfc;
-
-/// xoshiro256**: 256 bits of state, period 2^256 - 1, passes BigCrush.
-#[derive(Debug, Clone)]
-pub struct Rng {
-    state: [u64; 4],
-}
-
-impl Rng {
-    /// The generator of `seed`, its state filled by splitmix64 (never all zero).
-    pub fn new(seed: u64) -> Self {
-        let mut x = seed;
-        let mut next = || {
-            x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = x;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^ (z >> 31)
-        };
-        Self {
-            state: [next(), next(), next(), next()],
-        }
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        let s = &mut self.state;
-        let result = s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
-        let t = s[1] << 17;
-        s[2] ^= s[0];
-        s[3] ^= s[1];
-        s[1] ^= s[2];
-        s[0] ^= s[3];
-        s[2] ^= t;
-        s[3] = s[3].rotate_left(45);
-        result
-    }
-
-    /// A uniform number strictly inside (0, 1): the midpoint of one of 2^53 equal cells.
-    pub fn open01(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 0.5) * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// A uniform integer in 0..n (n > 0), without modulo bias (Lemire's method).
-    pub fn below(&mut self, n: usize) -> usize {
-        let n = n as u64;
-        loop {
-            let product = u128::from(self.next_u64()) * u128::from(n);
-            let low = product as u64;
-            if low >= n.wrapping_neg() % n {
-                return (product >> 64) as usize;
-            }
-        }
-    }
-}
+use crate::math::{inverse_normal_cdf, normal_cdf, Rng};
 
 /// A Latin hypercube of `n` points in `dimensions` dimensions: `u[i][j]` lies in stratum
 /// `perm_j(i)` of n equal strata of (0, 1), each stratum of each dimension hit exactly once.
@@ -95,92 +39,6 @@ pub fn in_stratum(stratum: usize, n: usize, offset: f64) -> f64 {
 /// The stratum of `n` that `u` lies in.
 pub fn stratum_of(u: f64, n: usize) -> usize {
     ((u * n as f64) as usize).min(n - 1)
-}
-
-/// The standard normal distribution function Phi, accurate relative to itself in the lower
-/// tail (through erfc).
-pub fn normal_cdf(x: f64) -> f64 {
-    if x == f64::INFINITY {
-        return 1.0;
-    }
-    if x == f64::NEG_INFINITY {
-        return 0.0;
-    }
-    0.5 * erfc(-x / std::f64::consts::SQRT_2)
-}
-
-/// The inverse of the standard normal distribution function, to about 1e-15 relative:
-/// Acklam's rational approximation (relative error 1.15e-9) and one Halley step on Phi
-/// computed from erfc. The upper half is the mirror of the lower, so that small tail
-/// probabilities keep their precision. 0 gives -inf and 1 gives +inf.
-pub fn inverse_normal_cdf(p: f64) -> f64 {
-    if p.is_nan() || !(0.0..=1.0).contains(&p) {
-        return f64::NAN;
-    }
-    if p > 0.5 {
-        // 1 - p is exact for p in [0.5, 1].
-        return -inverse_normal_cdf_lower(1.0 - p);
-    }
-    inverse_normal_cdf_lower(p)
-}
-
-/// Phi^-1(p) for p in [0, 0.5].
-fn inverse_normal_cdf_lower(p: f64) -> f64 {
-    const A: [f64; 6] = [
-        -3.969_683_028_665_376e1,
-        2.209_460_984_245_205e2,
-        -2.759_285_104_469_687e2,
-        1.383_577_518_672_69e2,
-        -3.066_479_806_614_716e1,
-        2.506_628_277_459_239,
-    ];
-    const B: [f64; 5] = [
-        -5.447_609_879_822_406e1,
-        1.615_858_368_580_409e2,
-        -1.556_989_798_598_866e2,
-        6.680_131_188_771_972e1,
-        -1.328_068_155_288_572e1,
-    ];
-    const C: [f64; 6] = [
-        -7.784_894_002_430_293e-3,
-        -3.223_964_580_411_365e-1,
-        -2.400_758_277_161_838,
-        -2.549_732_539_343_734,
-        4.374_664_141_464_968,
-        2.938_163_982_698_783,
-    ];
-    const D: [f64; 4] = [
-        7.784_695_709_041_462e-3,
-        3.224_671_290_700_398e-1,
-        2.445_134_137_142_996,
-        3.754_408_661_907_416,
-    ];
-    const P_LOW: f64 = 0.02425;
-    if p == 0.0 {
-        return f64::NEG_INFINITY;
-    }
-    if p == 0.5 {
-        return 0.0;
-    }
-    let x = if p < P_LOW {
-        let q = (-2.0 * p.ln()).sqrt();
-        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
-            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
-    } else {
-        let q = p - 0.5;
-        let r = q * q;
-        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
-            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
-    };
-    // Halley: e / phi(x), with phi(x) = exp(-x^2/2) / sqrt(2 pi); written as a product so
-    // that it stays finite as long as the tail probability is a normal f64.
-    let e = normal_cdf(x) - p;
-    let u = e * (2.0 * std::f64::consts::PI).sqrt() * (0.5 * x * x).exp();
-    if u.is_finite() {
-        x - u / (1.0 + 0.5 * x * u)
-    } else {
-        x
-    }
 }
 
 /// A distribution of one field.
@@ -317,37 +175,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_inverse_normal_cdf_matches_known_quantiles() {
-        // 20-digit values from mpmath (findroot on ncdf at 50 digits).
-        let known = [
-            (0.975, 1.959_963_984_540_054_2),
-            (0.05, -1.644_853_626_951_472_7),
-            (0.25, -0.674_489_750_196_081_7),
-            (0.001, -3.090_232_306_167_813_5),
-            (1e-10, -6.361_340_902_404_057),
-            (1e-300, -37.047_096_299_361_2),
-            (0.5, 0.0),
-        ];
-        for (p, want) in known {
-            let got = inverse_normal_cdf(p);
-            assert!(
-                (got - want).abs() <= 1e-12 * want.abs().max(1.0),
-                "p {p}: {got} vs {want}"
-            );
-        }
-        assert_eq!(inverse_normal_cdf(0.0), f64::NEG_INFINITY);
-        assert_eq!(inverse_normal_cdf(1.0), f64::INFINITY);
-        assert!(inverse_normal_cdf(1.5).is_nan());
-        // Symmetry and the round trip through Phi.
-        for k in 1..1000 {
-            let p = k as f64 / 1000.0;
-            let x = inverse_normal_cdf(p);
-            assert!((x + inverse_normal_cdf(1.0 - p)).abs() < 1e-13, "{p}");
-            assert!((normal_cdf(x) - p).abs() <= 2e-15, "{p}");
-        }
-    }
-
-    #[test]
     fn every_stratum_of_every_dimension_is_hit_once() {
         let n = 257;
         let points = latin_hypercube(n, 3, &mut Rng::new(7));
@@ -370,27 +197,6 @@ mod tests {
                 .map(|p| stratum_of(p[1], n))
                 .collect::<Vec<_>>()
         );
-    }
-
-    #[test]
-    fn the_generator_is_the_published_xoshiro256_starstar() {
-        // splitmix64 of seed 0 gives the first state word 0xe220a8397b1dcdaf (Vigna's
-        // reference implementation); the first outputs are then fixed forever.
-        let mut rng = Rng::new(0);
-        assert_eq!(rng.state[0], 0xe220_a839_7b1d_cdaf);
-        let first: Vec<u64> = (0..3).map(|_| rng.next_u64()).collect();
-        let mut again = Rng::new(0);
-        assert_eq!(first, (0..3).map(|_| again.next_u64()).collect::<Vec<_>>());
-        assert_ne!(first, {
-            let mut other = Rng::new(1);
-            (0..3).map(|_| other.next_u64()).collect::<Vec<_>>()
-        });
-        let mut rng = Rng::new(3);
-        for _ in 0..10_000 {
-            let u = rng.open01();
-            assert!(u > 0.0 && u < 1.0);
-            assert!(rng.below(7) < 7);
-        }
     }
 
     #[test]

@@ -8,7 +8,7 @@
 //! fields (e0 <= e_inf, thickness < radius, the bodies approach) is drawn again, first within
 //! its strata, then anywhere, deterministically; the answer counts those samples.
 
-use super::sampling::{in_stratum, latin_hypercube, stratum_of, Law, Range, Rng, Truncated};
+use super::sampling::{in_stratum, latin_hypercube, stratum_of, Law, Range, Truncated};
 use crate::contract::answer::ImpactResponse;
 use crate::contract::check::Validator;
 use crate::contract::uncertainty::{
@@ -17,6 +17,7 @@ use crate::contract::uncertainty::{
 };
 use crate::contract::{ImpactRequest, Problem};
 use crate::domain::{FieldError, ImpactCase, Num, OutputSpec};
+use crate::math::Rng;
 use serde_json::{Map, Value};
 
 /// Redraws of an invalid sample within its strata, then as many anywhere, before it fails.

@@ -6,7 +6,10 @@
 //! Phi(x) = erfc(-x / sqrt 2) / 2
 //! ```
 //!
-//! Both curves are fitted to HIC15 (windows of at most 15 ms); P = 0 for HIC <= 0.
+//! Both curves are fitted to HIC15 (windows of at most 15 ms); P = 0 for HIC <= 0. Phi is
+//! [`crate::math::normal_cdf`].
+
+use crate::math::normal_cdf;
 
 /// One risk curve: name, source and the AIS levels it gives.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -90,79 +93,5 @@ impl RiskCurve {
                 })
                 .collect(),
         }
-    }
-}
-
-/// The standard normal distribution function Phi.
-pub fn normal_cdf(x: f64) -> f64 {
-    0.5 * erfc(-x / std::f64::consts::SQRT_2)
-}
-
-/// The complementary error function, to about 1e-15 relative: the Maclaurin series of erf for
-/// |x| < 2, the continued fraction of erfc (modified Lentz) beyond.
-pub fn erfc(x: f64) -> f64 {
-    if x.is_nan() {
-        return f64::NAN;
-    }
-    if x < 0.0 {
-        return 2.0 - erfc(-x);
-    }
-    if x < 2.0 {
-        // erf x = 2/sqrt(pi) sum (-1)^n x^(2n+1) / (n! (2n+1))
-        let (mut term, mut sum) = (x, x);
-        let x2 = x * x;
-        for n in 1..200 {
-            term *= -x2 / n as f64;
-            let add = term / (2 * n + 1) as f64;
-            sum += add;
-            if add.abs() < 1e-17 * sum.abs() {
-                break;
-            }
-        }
-        return 1.0 - sum * std::f64::consts::FRAC_2_SQRT_PI;
-    }
-    // erfc x = exp(-x^2)/sqrt(pi) * 1/(x + (1/2)/(x + 1/(x + (3/2)/(x + 2/(x + ...)))))
-    // written as K(b0 + a1/(b1 + a2/(b2 + ...))) with b_k = x, a_k = k/2.
-    let tiny = 1e-300;
-    let mut f = x;
-    let mut c = x;
-    let mut d = 0.0;
-    for k in 1..500 {
-        let a = k as f64 / 2.0;
-        d = x + a * d;
-        d = if d.abs() < tiny { tiny } else { d };
-        c = x + a / c;
-        c = if c.abs() < tiny { tiny } else { c };
-        d = 1.0 / d;
-        let delta = c * d;
-        f *= delta;
-        if (delta - 1.0).abs() < 1e-16 {
-            break;
-        }
-    }
-    (-x * x).exp() / (f * std::f64::consts::PI.sqrt())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn erfc_and_phi_match_known_values() {
-        // erfc(0.5), erfc(1), erfc(2.5), erfc(4) from tables (Abramowitz & Stegun 7.1).
-        for (x, want) in [
-            (0.5, 0.479_500_122_186_953_5),
-            (1.0, 0.157_299_207_050_285_13),
-            (2.5, 4.069_520_174_449_59e-4),
-            (4.0, 1.541_725_790_028_002e-8),
-        ] {
-            let got = erfc(x);
-            assert!(
-                ((got - want) / want).abs() < 1e-13,
-                "erfc({x}) = {got}, want {want}"
-            );
-        }
-        assert!((normal_cdf(1.959_963_984_540_054) - 0.975).abs() < 1e-15);
-        assert!((normal_cdf(0.0) - 0.5).abs() < 1e-16);
     }
 }

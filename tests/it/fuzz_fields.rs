@@ -10,10 +10,11 @@
 //! the number of random rounds (default 3000) and `HEAD_IMPACT_FUZZ_SEED` (a u64) changes the
 //! seed.
 
+use crate::common::cases;
 use crate::common::validator;
-use crate::common::{cases, Rng};
 use head_impact::contract::{ImpactRequest, RequestError};
 use head_impact::domain::{Contact, FieldError, HeadMass, ImpactCase, OutputSpec, Scenario, Shell};
+use head_impact::math::Rng;
 use serde_json::Value;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -293,12 +294,12 @@ fn random_bits_in_several_fields_are_rejected_by_name_or_solved_finite() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(3000);
     let bases = bases();
-    // Seed 0 (the default) is the CI run; xorshift needs a state other than zero.
+    // Seed 0 (the default) is the CI run.
     let seed: u64 = std::env::var("HEAD_IMPACT_FUZZ_SEED")
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(0);
-    let mut rng = Rng::new((seed ^ 0x2545_f491_4f6c_dd1d).max(1));
+    let mut rng = Rng::new(seed ^ 0x2545_f491_4f6c_dd1d);
     let mut tally = Tally::default();
     for _ in 0..rounds {
         let mut numbers = bases[rng.below(bases.len())];
@@ -307,14 +308,14 @@ fn random_bits_in_several_fields_are_rejected_by_name_or_solved_finite() {
             let field = rng.below(FIELDS.len());
             numbers[field] = match rng.below(3) {
                 // Raw bits: mostly huge, tiny or NaN.
-                0 => f64::from_bits(rng.next()),
+                0 => f64::from_bits(rng.next_u64()),
                 // Within 30 decades of the base, either sign: often valid, often extreme.
                 1 => {
                     let sign = if rng.below(4) == 0 { -1.0 } else { 1.0 };
-                    sign * numbers[field] * 10f64.powf(60.0 * rng.unit() - 30.0)
+                    sign * numbers[field] * 10f64.powf(60.0 * rng.open01() - 30.0)
                 }
                 // Within a factor 2 of the base: mostly valid, exercising the solver.
-                _ => numbers[field] * (0.5 + 1.5 * rng.unit()),
+                _ => numbers[field] * (0.5 + 1.5 * rng.open01()),
             };
             mutated.push(field);
         }

@@ -1,8 +1,9 @@
 //! `"sensitivities": true` of POST /impact (below HTTP): every derivative against central
 //! differences of the solver, on the reference cases and on random scenarios.
 
-use crate::common::{cases, Rng};
+use crate::common::cases;
 use head_impact::contract::{Contract, Limits};
+use head_impact::math::Rng;
 use serde_json::{json, Value};
 
 fn contract() -> &'static Contract {
@@ -137,7 +138,7 @@ fn the_reference_cases_agree_with_central_differences() {
 #[test]
 fn random_scenarios_agree_with_central_differences() {
     let mut rng = Rng::new(0x5e45_1717);
-    let uniform = |rng: &mut Rng, a: f64, b: f64| a + (b - a) * rng.unit();
+    let uniform = |rng: &mut Rng, a: f64, b: f64| a + (b - a) * rng.open01();
     let mut scenarios = 0;
     let mut compared = 0;
     while scenarios < 100 {

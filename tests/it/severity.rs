@@ -1,9 +1,10 @@
 //! Injury criteria against analytic pulses, a brute-force search, and published figures.
 
 use crate::common::{case_body, relative};
+use head_impact::math::{normal_cdf, Rng};
 use head_impact::severity::filter::{Coefficients, UNIFORM_TOLERANCE};
 use head_impact::severity::hic::exact_hic_by_rows;
-use head_impact::severity::risk::{normal_cdf, NHTSA_LOGNORMAL, PRASAD_MERTZ};
+use head_impact::severity::risk::{NHTSA_LOGNORMAL, PRASAD_MERTZ};
 use head_impact::severity::smooth::{hic_of_window, refine_hic, SmoothPulse};
 use head_impact::severity::{
     cfc_filter, hic, ChannelFrequencyClass, Criteria, FilterError, Pulse, PulseError, HIC15_LIMIT,
@@ -267,17 +268,6 @@ fn pulse_errors_name_the_array_and_the_entry() {
 
 // ---------------------------------------------------------------- brute force
 
-/// xorshift64*: a fixed, dependency-free sequence.
-struct Random(u64);
-impl Random {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// A(t) of the interpolant, computed independently of the crate.
 fn running_integral(time: &[f64], value: &[f64], t: f64) -> f64 {
     let mut total = 0.0;
@@ -329,18 +319,18 @@ fn brute_force(time: &[f64], value: &[f64], limit: f64, cells: usize) -> (f64, f
 
 #[test]
 fn random_pulses_match_a_brute_force_search() {
-    let mut random = Random(0x9e37_79b9_7f4a_7c15);
+    let mut random = Rng::new(0x9e37_79b9_7f4a_7c15);
     for case in 0..24 {
-        let n = 3 + (random.next() * 30.0) as usize;
-        let span = 4e-3 + random.next() * 60e-3;
-        let mut steps: Vec<f64> = (0..n - 1).map(|_| 0.1 + random.next()).collect();
+        let n = 3 + (random.open01() * 30.0) as usize;
+        let span = 4e-3 + random.open01() * 60e-3;
+        let mut steps: Vec<f64> = (0..n - 1).map(|_| 0.1 + random.open01()).collect();
         let total: f64 = steps.iter().sum();
         steps.iter_mut().for_each(|s| *s *= span / total);
         let mut time = vec![0.0];
         for s in &steps {
             time.push(time.last().unwrap() + s);
         }
-        let value: Vec<f64> = (0..n).map(|_| -30.0 + 150.0 * random.next()).collect();
+        let value: Vec<f64> = (0..n).map(|_| -30.0 + 150.0 * random.open01()).collect();
         let p = pulse(time.clone(), value.clone());
         let amax = value.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         for limit in [HIC15_LIMIT, HIC36_LIMIT] {
@@ -375,11 +365,11 @@ fn random_pulses_match_a_brute_force_search() {
 fn a_long_dense_record_matches_the_row_search() {
     // 65536 samples at 100 kHz (0.66 s) of a noisy double bump: the branch and bound against
     // the previous row-by-row search (its cost is in benches/severity.rs, not asserted here).
-    let mut random = Random(42);
+    let mut random = Rng::new(42);
     let n = 65_536;
     let p = sampled(n, (n - 1) as f64 * 1e-5, |t| {
         let bump = |c: f64, w: f64, a: f64| a * (-((t - c) / w).powi(2)).exp();
-        bump(0.2, 0.004, 90.0) + bump(0.45, 0.01, 60.0) + 5.0 * (random.next() - 0.5)
+        bump(0.2, 0.004, 90.0) + bump(0.45, 0.01, 60.0) + 5.0 * (random.open01() - 0.5)
     });
     for limit in [HIC15_LIMIT, HIC36_LIMIT] {
         let fast = hic(&p, limit);
@@ -420,45 +410,45 @@ fn assert_is_a_maximizer(
 }
 
 /// A random piecewise-linear pulse of one of several shapes (index `shape % 7`).
-fn random_pulse(random: &mut Random, shape: usize) -> (Vec<f64>, Vec<f64>) {
-    let n = if random.next() < 0.8 {
-        2 + (random.next() * 400.0) as usize
+fn random_pulse(random: &mut Rng, shape: usize) -> (Vec<f64>, Vec<f64>) {
+    let n = if random.open01() < 0.8 {
+        2 + (random.open01() * 400.0) as usize
     } else {
-        400 + (random.next() * 2600.0) as usize
+        400 + (random.open01() * 2600.0) as usize
     };
-    let span = [2e-3, 10e-3, 30e-3, 80e-3, 200e-3][(random.next() * 5.0) as usize];
-    let uniform = random.next() < 0.5;
+    let span = [2e-3, 10e-3, 30e-3, 80e-3, 200e-3][(random.open01() * 5.0) as usize];
+    let uniform = random.open01() < 0.5;
     let mut time = vec![0.0];
     for _ in 1..n {
         let step = if uniform {
             1.0
-        } else if random.next() < 0.1 {
+        } else if random.open01() < 0.1 {
             // Occasional very short or long steps.
-            [1e-4, 30.0][(random.next() * 2.0) as usize]
+            [1e-4, 30.0][(random.open01() * 2.0) as usize]
         } else {
-            0.05 + random.next()
+            0.05 + random.open01()
         };
         time.push(time.last().unwrap() + step);
     }
     let last = *time.last().unwrap();
     time.iter_mut().for_each(|t| *t *= span / last);
     let s: Vec<f64> = time.iter().map(|t| t / span).collect();
-    let humps: Vec<(f64, f64, f64)> = (0..1 + (random.next() * 4.0) as usize)
+    let humps: Vec<(f64, f64, f64)> = (0..1 + (random.open01() * 4.0) as usize)
         .map(|_| {
             (
-                random.next(),
-                0.01 + 0.3 * random.next(),
-                -20.0 + 140.0 * random.next(),
+                random.open01(),
+                0.01 + 0.3 * random.open01(),
+                -20.0 + 140.0 * random.open01(),
             )
         })
         .collect();
-    let offset = -20.0 + 30.0 * random.next();
+    let offset = -20.0 + 30.0 * random.open01();
     let value: Vec<f64> = (0..n)
         .map(|k| {
             let x = s[k];
             match shape % 7 {
                 // Noise, partly negative.
-                0 => -30.0 + 150.0 * random.next(),
+                0 => -30.0 + 150.0 * random.open01(),
                 // Several humps on an offset, with noise.
                 1 => {
                     offset
@@ -466,14 +456,14 @@ fn random_pulse(random: &mut Random, shape: usize) -> (Vec<f64>, Vec<f64>) {
                             .iter()
                             .map(|&(c, w, a)| a * (-((x - c) / w).powi(2)).exp())
                             .sum::<f64>()
-                        + 5.0 * (random.next() - 0.5)
+                        + 5.0 * (random.open01() - 0.5)
                 }
                 // Plateaus: levels held over runs of samples (exact ties), steep steps.
                 2 => (80.0 * (x * 7.0).floor().sin().abs()).round() - 10.0,
                 // Spikes on a negative or zero baseline.
                 3 => {
-                    if random.next() < 0.02 {
-                        200.0 * random.next()
+                    if random.open01() < 0.02 {
+                        200.0 * random.open01()
                     } else {
                         offset.min(0.0)
                     }
@@ -481,7 +471,7 @@ fn random_pulse(random: &mut Random, shape: usize) -> (Vec<f64>, Vec<f64>) {
                 // Many equal local maxima: a periodic pulse.
                 4 => 60.0 * (PI * x * (1.0 + 10.0 * humps[0].0).floor()).sin().powi(2) - 5.0,
                 // Quantized noise: many equal values and windows.
-                5 => (random.next() * 4.0).floor() * 20.0 - 20.0,
+                5 => (random.open01() * 4.0).floor() * 20.0 - 20.0,
                 // A single smooth hump, possibly longer than the limits.
                 _ => humps[0].2.abs() * (PI * x).sin() + offset.min(0.0),
             }
@@ -492,7 +482,7 @@ fn random_pulse(random: &mut Random, shape: usize) -> (Vec<f64>, Vec<f64>) {
 
 #[test]
 fn random_pulses_match_the_row_search() {
-    let mut random = Random(0x2545_f491_4f6c_dd1d);
+    let mut random = Rng::new(0x2545_f491_4f6c_dd1d);
     for case in 0..350 {
         let (time, value) = random_pulse(&mut random, case);
         let p = pulse(time.clone(), value.clone());

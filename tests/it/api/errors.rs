@@ -2,8 +2,9 @@
 
 use crate::common::{
     assert_problem, assert_problem_body, case_body, edited_case, error_fields, read_response,
-    spawn_app, spawn_app_with, Rng,
+    spawn_app, spawn_app_with,
 };
+use head_impact::math::Rng;
 use serde_json::{json, Value};
 use std::time::Duration;
 

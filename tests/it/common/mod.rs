@@ -1,12 +1,12 @@
 //! The one set of helpers of the integration tests: the server and its client ([`server`]),
-//! the reference cases ([`cases`]), problem answers ([`problem`]), /metrics ([`metrics`]), a
-//! deterministic random source ([`rng`]) and relative errors (here).
+//! the reference cases ([`cases`]), problem answers ([`problem`]), /metrics ([`metrics`]) and
+//! relative errors (here). Random cases draw from the library's seeded generator,
+//! `head_impact::math::Rng`.
 
 mod binary;
 mod cases;
 mod metrics;
 mod problem;
-mod rng;
 mod server;
 
 pub use binary::{
@@ -15,7 +15,6 @@ pub use binary::{
 pub use cases::{case_body, cases, edited_case, near_lip_cases};
 pub use metrics::metric_in;
 pub use problem::{assert_problem, assert_problem_body, error_fields};
-pub use rng::Rng;
 pub use server::{read_response, spawn_app, spawn_app_with, test_settings, TestApp};
 
 /// The checks of the default contract (the limits of `config/default.toml`).

@@ -1,0 +1,128 @@
+//! One refinement by Levenberg-Marquardt: steps solve (J^T J + lambda diag J^T J) dz = -J^T r
+//! by Cholesky, lambda by Nielsen's rule, each step at most [`MAX_STEP`] in any coordinate.
+
+use super::search::{Evaluation, Search};
+
+/// Iterations of one refinement at most.
+const MAX_ITERATIONS: usize = 200;
+/// Largest change of one search coordinate in one step.
+const MAX_STEP: f64 = 2.0;
+
+/// How one refinement ended.
+pub(super) struct Refined {
+    pub(super) evaluation: Evaluation,
+    pub(super) iterations: usize,
+    pub(super) converged: bool,
+    pub(super) termination: &'static str,
+}
+
+/// Levenberg-Marquardt from z.
+pub(super) fn refine(problem: &Search<'_>, start: Vec<f64>) -> Option<Refined> {
+    let mut z = start;
+    let (mut current, mut jz) = problem.at(&z)?;
+    let p = z.len();
+    let mut lambda: Option<f64> = None;
+    let mut nu = 2.0;
+    for iteration in 1..=MAX_ITERATIONS {
+        if problem.exhausted() {
+            return Some(Refined {
+                evaluation: current,
+                iterations: iteration - 1,
+                converged: false,
+                termination: "the evaluation budget of the fit was spent",
+            });
+        }
+        let a = jz.transpose() * &jz;
+        let g = jz.transpose() * &current.residuals;
+        let scale = a.diagonal().max().max(f64::MIN_POSITIVE);
+        let lam = *lambda.get_or_insert(1e-3 * scale);
+        if current.cost == 0.0 || g.amax() == 0.0 {
+            return Some(Refined {
+                evaluation: current,
+                iterations: iteration - 1,
+                converged: true,
+                termination: "the residuals vanish",
+            });
+        }
+        let mut damped = a.clone();
+        for i in 0..p {
+            damped[(i, i)] += lam * a[(i, i)].max(1e-12 * scale);
+        }
+        let Some(cholesky) = damped.cholesky() else {
+            lambda = Some(lam * nu);
+            nu *= 2.0;
+            continue;
+        };
+        let mut step = cholesky.solve(&(-&g));
+        // At most a factor e^2 per step in any coordinate: a far jump lands in a degenerate
+        // region (e0 -> 0, gamma -> 0) more often than near the minimum.
+        let longest = step.amax();
+        if longest > MAX_STEP {
+            step *= MAX_STEP / longest;
+        }
+        let size = z.iter().map(|v| v.abs()).fold(1.0f64, f64::max);
+        if step.amax() <= 1e-12 * size {
+            return Some(Refined {
+                evaluation: current,
+                iterations: iteration - 1,
+                converged: true,
+                termination: "the step fell below 1e-12 of the parameters",
+            });
+        }
+        let trial: Vec<f64> = z.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
+        let predicted = -(step.dot(&g) + 0.5 * step.dot(&(&a * &step)));
+        match problem.at(&trial) {
+            Some((next, next_jz)) if next.cost < current.cost => {
+                let actual = current.cost - next.cost;
+                let rho = if predicted > 0.0 {
+                    actual / predicted
+                } else {
+                    1.0
+                };
+                lambda = Some(lam * (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3)));
+                nu = 2.0;
+                let small = actual <= 1e-15 * current.cost;
+                let small_step = step.amax() <= 1e-10 * size;
+                z = trial;
+                current = next;
+                jz = next_jz;
+                if small && small_step {
+                    return Some(Refined {
+                        evaluation: current,
+                        iterations: iteration,
+                        converged: true,
+                        termination: "the cost stopped decreasing (relative change below 1e-15)",
+                    });
+                }
+            }
+            _ => {
+                // A failed step that promises nothing above rounding: a minimum, found without
+                // raising lambda a dozen more times (each raise costs an evaluation).
+                if predicted <= 1e-12 * current.cost.max(f64::MIN_POSITIVE) {
+                    return Some(Refined {
+                        evaluation: current,
+                        iterations: iteration,
+                        converged: true,
+                        termination: "no step decreases the cost further (a minimum to rounding)",
+                    });
+                }
+                lambda = Some(lam * nu);
+                nu *= 2.0;
+                if lam > 1e20 * scale.max(1.0) {
+                    return Some(Refined {
+                        evaluation: current,
+                        iterations: iteration,
+                        converged: false,
+                        termination: "no step decreases the cost (the search stalled)",
+                    });
+                }
+            }
+        }
+    }
+    Some(Refined {
+        evaluation: current,
+        iterations: MAX_ITERATIONS,
+        converged: false,
+        termination: "the iteration limit (200) was reached",
+    })
+}

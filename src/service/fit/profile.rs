@@ -1,0 +1,126 @@
+//! Profile-likelihood intervals: the end of a field's interval is where the cost, with that
+//! field held and the others re-fitted, has risen by t^2 s^2 / 2.
+
+use super::levenberg_marquardt::refine;
+use super::map::{from_u, to_u, Map, Values};
+use super::search::{Evaluation, Search, MAX_EVALUATIONS};
+use crate::contract::fit::FitField;
+use nalgebra::DMatrix;
+
+/// Evaluations one re-fit of a profile may take: the other fields from a nearby start.
+pub(super) const PROFILE_EVALUATIONS: usize = 30;
+
+/// Points of the profile tried at one end of an interval at most.
+const PROFILE_POINTS: usize = 5;
+
+/// The end of a profile interval is accepted when the square root of the cost's rise there is
+/// within this fraction of the root of the rise sought (the rise itself within 2 %).
+const PROFILE_TOLERANCE: f64 = 0.01;
+
+/// The profile-likelihood interval of field `i`, as offsets in u below and above the fitted
+/// value: at each end the field is held at u_i + d and the other fitted fields are re-fitted
+/// (from the linearized profile path, C's column i, then from the previous point's end); d is
+/// found by the secant rule on the root of the cost's rise, which is linear in d where the
+/// cost is quadratic, from the covariance interval's `reach` until the rise is `rise`
+/// (t^2 s^2 / 2). `None` where a re-fit fails, finds a lower cost than the fit (the fit is not
+/// the minimum), or the end lies beyond ln 10 in u (the data do not bound the field).
+pub(super) fn profile_interval(
+    problem: &Search<'_>,
+    at: &Evaluation,
+    i: usize,
+    reach: f64,
+    c: &DMatrix<f64>,
+    rise: f64,
+) -> Option<[f64; 2]> {
+    let fit = &problem.map.fit;
+    let r_max = problem.map.r_max;
+    let held = fit[i];
+    let others: Vec<FitField> = fit.iter().copied().filter(|&g| g != held).collect();
+    let u_held = to_u(held, at.values.get(held), r_max);
+    // The cost's rise with field i held at offset `d`, the re-fit started from `start`, and
+    // the re-fit's end.
+    let profile_at = |d: f64, start: &Values| -> Option<(f64, Values)> {
+        let mut fixed = *start;
+        fixed.set(held, from_u(held, u_held + d, r_max));
+        // Every profile of one fit draws on the fit's own counter, up to twice its budget.
+        let left = (2 * MAX_EVALUATIONS).saturating_sub(problem.evaluations.get());
+        if left == 0 {
+            return None;
+        }
+        let profile = Search {
+            case: problem.case,
+            map: Map {
+                fit: others.clone(),
+                fixed,
+                r_max,
+            },
+            weights: problem.weights,
+            budget: PROFILE_EVALUATIONS.min(left),
+            evaluations: std::cell::Cell::new(0),
+        };
+        let spent = || {
+            problem
+                .evaluations
+                .set(problem.evaluations.get() + profile.evaluations.get())
+        };
+        if others.is_empty() {
+            let rise = profile.evaluate(fixed).map(|e| (e.cost - at.cost, fixed));
+            spent();
+            return rise;
+        }
+        // A start outside the contract's domain (e0 > e_inf on the path): the fit's own.
+        let mut fallback = at.values;
+        fallback.set(held, fixed.get(held));
+        let z = [fixed, fallback]
+            .into_iter()
+            .map(|v| profile.map.coordinates(&v))
+            .find(|z| z.iter().all(|x| x.is_finite()))?;
+        let refined = refine(&profile, z);
+        spent();
+        let refined = refined?;
+        refined
+            .converged
+            .then_some((refined.evaluation.cost - at.cost, refined.evaluation.values))
+    };
+    let target = rise.sqrt();
+    let mut ends = [0.0; 2];
+    for (end, sign) in ends.iter_mut().zip([-1.0, 1.0]) {
+        let mut path = at.values;
+        for (j, &g) in fit.iter().enumerate() {
+            let shift = sign * reach * c[(j, i)] / c[(i, i)];
+            path.set(
+                g,
+                from_u(g, to_u(g, at.values.get(g), r_max) + shift, r_max),
+            );
+        }
+        // Secant on g(d) = sqrt(rise(d)) - sqrt(rise sought), from g(0) = -sqrt(rise sought).
+        let (mut d_before, mut g_before) = (0.0, -target);
+        let mut d = reach;
+        let mut start = path;
+        let mut found = None;
+        for _ in 0..PROFILE_POINTS {
+            let (r, end_values) = profile_at(sign * d, &start)?;
+            if r < 0.0 {
+                return None;
+            }
+            let g = r.sqrt() - target;
+            if g.abs() <= PROFILE_TOLERANCE * target {
+                found = Some(d);
+                break;
+            }
+            let next = d - g * (d - d_before) / (g - g_before);
+            (d_before, g_before) = (d, g);
+            d = if next.is_finite() && next > 0.0 {
+                next
+            } else {
+                2.0 * d
+            };
+            if d > std::f64::consts::LN_10 {
+                return None;
+            }
+            start = end_values;
+        }
+        *end = sign * found?;
+    }
+    Some(ends)
+}
