@@ -189,68 +189,8 @@ impl Settings {
     }
 
     fn validate(&self) -> Result<(), ConfigError> {
-        let bad = |key: &str, why: &str| Err(ConfigError(format!("{key}: {why}")));
-        if self.server.request_timeout_ms == 0 {
-            return bad("server.request_timeout_ms", "must be greater than 0");
-        }
-        if self.server.body_limit_bytes == 0 {
-            return bad("server.body_limit_bytes", "must be greater than 0");
-        }
-        if self.server.header_read_timeout_ms == 0 {
-            return bad("server.header_read_timeout_ms", "must be greater than 0");
-        }
-        if self.server.idle_timeout_ms == 0 {
-            return bad("server.idle_timeout_ms", "must be greater than 0");
-        }
-        if self.server.stream_timeout_ms == 0 {
-            return bad("server.stream_timeout_ms", "must be greater than 0");
-        }
-        if self.server.max_connections == 0 {
-            return bad("server.max_connections", "must be greater than 0");
-        }
-        if self.server.max_in_flight == 0 {
-            return bad("server.max_in_flight", "must be greater than 0");
-        }
-        if self.limits.max_samples < 2 {
-            return bad("limits.max_samples", "must be at least 2");
-        }
-        if self.limits.max_times < 1 {
-            return bad("limits.max_times", "must be at least 1");
-        }
-        if self.limits.max_batch < 1 {
-            return bad("limits.max_batch", "must be at least 1");
-        }
-        if self.limits.max_sweep_points < 1 {
-            return bad("limits.max_sweep_points", "must be at least 1");
-        }
-        if self.cache.redis_timeout_ms == 0 {
-            return bad("cache.redis_timeout_ms", "must be greater than 0");
-        }
-        if !self.cache.redis_url.is_empty() {
-            if let Err(e) = redis::Client::open(self.cache.redis_url.as_str()) {
-                return bad(
-                    "cache.redis_url",
-                    &format!("not a Redis URL like redis://host:6379/0 ({e})"),
-                );
-            }
-        }
-        if self.limits.max_uncertainty_samples < 2 {
-            return bad("limits.max_uncertainty_samples", "must be at least 2");
-        }
-        if let Err(e) = tracing_subscriber::EnvFilter::builder().parse(&self.log.level) {
-            return bad("log.level", &format!("not a valid log filter ({e})"));
-        }
-        for origin in &self.cors.allowed_origins {
-            let ok = origin == "*"
-                || ((origin.starts_with("http://") || origin.starts_with("https://"))
-                    && !origin.ends_with('/')
-                    && axum::http::HeaderValue::from_str(origin).is_ok());
-            if !ok {
-                return bad(
-                    "cors.allowed_origins",
-                    &format!("{origin:?} is not \"*\" or an origin like \"https://app.example\""),
-                );
-            }
+        for (key, check) in RULES {
+            check(self).map_err(|why| ConfigError(format!("{key}: {why}")))?;
         }
         Ok(())
     }
@@ -304,6 +244,100 @@ impl Settings {
     pub fn blocking_threads(&self) -> usize {
         self.solver_concurrency() + 2
     }
+}
+
+/// One rule of [`Settings::validate`]: the key it is about, and its check, which gives the
+/// reason of the error when the value breaks the rule.
+type Rule = (&'static str, fn(&Settings) -> Result<(), String>);
+
+/// The rules of [`Settings::validate`], one row each, checked in this order; the first broken
+/// one is the error.
+const RULES: &[Rule] = &[
+    ("server.request_timeout_ms", |s| {
+        positive(s.server.request_timeout_ms)
+    }),
+    ("server.body_limit_bytes", |s| {
+        positive(s.server.body_limit_bytes)
+    }),
+    ("server.header_read_timeout_ms", |s| {
+        positive(s.server.header_read_timeout_ms)
+    }),
+    ("server.idle_timeout_ms", |s| {
+        positive(s.server.idle_timeout_ms)
+    }),
+    ("server.stream_timeout_ms", |s| {
+        positive(s.server.stream_timeout_ms)
+    }),
+    ("server.max_connections", |s| {
+        positive(s.server.max_connections)
+    }),
+    ("server.max_in_flight", |s| positive(s.server.max_in_flight)),
+    ("limits.max_samples", |s| at_least(s.limits.max_samples, 2)),
+    ("limits.max_times", |s| at_least(s.limits.max_times, 1)),
+    ("limits.max_batch", |s| at_least(s.limits.max_batch, 1)),
+    ("limits.max_sweep_points", |s| {
+        at_least(s.limits.max_sweep_points, 1)
+    }),
+    ("cache.redis_timeout_ms", |s| {
+        positive(s.cache.redis_timeout_ms)
+    }),
+    ("cache.redis_url", |s| redis_url(&s.cache.redis_url)),
+    ("limits.max_uncertainty_samples", |s| {
+        at_least(s.limits.max_uncertainty_samples, 2)
+    }),
+    ("log.level", |s| log_filter(&s.log.level)),
+    ("cors.allowed_origins", |s| {
+        s.cors.allowed_origins.iter().try_for_each(|o| origin(o))
+    }),
+];
+
+/// A count or duration that must not be zero.
+fn positive<T: Default + PartialEq>(value: T) -> Result<(), String> {
+    if value == T::default() {
+        return Err("must be greater than 0".to_owned());
+    }
+    Ok(())
+}
+
+/// A count with a least valid value.
+fn at_least(value: usize, least: usize) -> Result<(), String> {
+    if value < least {
+        return Err(format!("must be at least {least}"));
+    }
+    Ok(())
+}
+
+/// `cache.redis_url`: empty (no Redis tier) or a URL the Redis client accepts.
+fn redis_url(url: &str) -> Result<(), String> {
+    if url.is_empty() {
+        return Ok(());
+    }
+    redis::Client::open(url)
+        .map(|_| ())
+        .map_err(|e| format!("not a Redis URL like redis://host:6379/0 ({e})"))
+}
+
+/// `log.level`: a tracing filter directive.
+fn log_filter(level: &str) -> Result<(), String> {
+    tracing_subscriber::EnvFilter::builder()
+        .parse(level)
+        .map(|_| ())
+        .map_err(|e| format!("not a valid log filter ({e})"))
+}
+
+/// One of `cors.allowed_origins`: "*", or an origin in the form of a browser's Origin header
+/// (scheme, host and port, no path or trailing slash), which the CORS layer compares exactly.
+fn origin(origin: &str) -> Result<(), String> {
+    let ok = origin == "*"
+        || ((origin.starts_with("http://") || origin.starts_with("https://"))
+            && !origin.ends_with('/')
+            && axum::http::HeaderValue::from_str(origin).is_ok());
+    if !ok {
+        return Err(format!(
+            "{origin:?} is not \"*\" or an origin like \"https://app.example\""
+        ));
+    }
+    Ok(())
 }
 
 /// Checks the string values whose syntax serde would report without naming the key.
