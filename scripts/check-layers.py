@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """Checks that the crate's layers import one way and that no two files import each other.
 
-Layers, lowest first: domain, solver, severity, contract, plot, service, config and
-telemetry, engine (what every entry point shares: cache, permits, jobs, streams; no HTTP),
-api (HTTP only), main and cli (the binary's subcommands, beside main). Severity may not
-import solver, the cli may not import api, and the engine may name neither axum nor http. A file imports another when it names a path into it
+Layers, lowest first: math (imports nothing of the crate), domain, solver, severity, contract,
+plot, service, config and telemetry, engine (what every entry point shares: cache, permits,
+jobs, streams; no HTTP), api (HTTP only), main and cli (the binary's subcommands, beside main).
+Severity may not import solver, the cli may not import api, and the engine may name neither
+axum nor http. A file imports another when it names a path into it
 (`use crate::a::b`, `crate::a::b::Item`, `super::b`); a path through a folder's re-export
 (`crate::domain::Scenario`) counts as an import of the file that defines the item. Exits 1 and
 lists every upward import and every cycle between files.
@@ -14,8 +15,9 @@ import sys
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parent.parent / "src"
-RANK = {"domain": 0, "solver": 1, "severity": 2, "contract": 3, "plot": 4, "service": 5,
-        "config": 6, "telemetry": 6, "engine": 7, "api": 8, "lib": 9, "main": 10, "cli": 10}
+RANK = {"math": 0, "domain": 1, "solver": 2, "severity": 3, "contract": 4, "plot": 5,
+        "service": 6, "config": 7, "telemetry": 7, "engine": 8, "api": 9, "lib": 10, "main": 11,
+        "cli": 11}
 FORBIDDEN = {("severity", "solver"), ("cli", "api")}
 
 
