@@ -25,7 +25,9 @@ connections=${2:-32}
 target=${CARGO_TARGET_DIR:-target}
 
 cargo build --release --quiet --bin head-impact --example load_bench
-server_bin="$target/release/head-impact"
+# SERVER_BIN: another build of the server to measure with the same generator (e.g. an older
+# commit's binary, for ratios between builds in one run).
+server_bin="${SERVER_BIN:-$target/release/head-impact}"
 bench_bin="$target/release/examples/load_bench"
 
 source scripts/lib/server.sh
