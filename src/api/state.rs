@@ -53,18 +53,13 @@ pub(crate) struct Inner {
 impl AppState {
     /// Fresh state (a new engine: empty cache, zeroed metrics) for `settings`.
     pub fn new(settings: &Settings) -> Self {
-        Self::with_engine(settings, Engine::new(settings))
-    }
-
-    /// The HTTP state of `settings` around `engine`.
-    pub fn with_engine(settings: &Settings, engine: Engine) -> Self {
         let health = serde_json::to_vec(&Health {
             status: "ok",
             version: env!("CARGO_PKG_VERSION"),
         })
         .expect("health serializes");
         Self {
-            engine,
+            engine: Engine::new(settings),
             inner: Arc::new(Inner {
                 body_limit: settings.server.body_limit_bytes,
                 request_timeout: settings.request_timeout(),

@@ -11,9 +11,7 @@ use super::extract::JsonBody;
 use super::negotiate::{self, SVG};
 use super::represent;
 use super::state::AppState;
-#[allow(unused_imports)]
 use crate::contract::many::SweepResponse;
-#[allow(unused_imports)]
 use crate::contract::sweep::SweepRequest;
 use crate::contract::Problem;
 use axum::extract::State;

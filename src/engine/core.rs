@@ -35,13 +35,8 @@ impl Engine {
     /// A fresh engine (empty cache, zeroed metrics) for `settings`, with the Redis tier when
     /// `cache.redis_url` is set (logged and left off if the URL is unusable).
     pub fn new(settings: &Settings) -> Self {
-        Self::with_metrics(settings, Metrics::default())
-    }
-
-    /// [`Engine::new`] counting into `metrics`.
-    pub fn with_metrics(settings: &Settings, metrics: Metrics) -> Self {
         let contract = Contract::new(settings.request_limits());
-        let metrics = Arc::new(metrics);
+        let metrics = Arc::new(Metrics::default());
         let redis = settings.redis_url().and_then(|url| {
             RedisTier::new(
                 url,

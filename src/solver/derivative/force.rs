@@ -377,37 +377,13 @@ mod tests {
         Scenario::new(head, impactor, contact).unwrap()
     }
 
-    fn with(s: &Scenario, p: Parameter, value: f64) -> Scenario {
-        let (mut h, mut i, mut c) = (*s.head(), *s.impactor(), *s.contact());
-        match p {
-            Parameter::HeadRadius => h.radius = value,
-            Parameter::HeadThickness => h.thickness = value,
-            Parameter::HeadDensity => h.density = value,
-            Parameter::HeadYoungsModulus => h.youngs_modulus = value,
-            Parameter::HeadPoissonRatio => h.poisson_ratio = value,
-            Parameter::HeadVelocity => h.velocity = value,
-            Parameter::ImpactorRadius => i.radius = value,
-            Parameter::ImpactorThickness => i.thickness = value,
-            Parameter::ImpactorDensity => i.density = value,
-            Parameter::ImpactorYoungsModulus => i.youngs_modulus = value,
-            Parameter::ImpactorPoissonRatio => i.poisson_ratio = value,
-            Parameter::ImpactorVelocity => i.velocity = value,
-            Parameter::ContactRadius => c.radius = value,
-            Parameter::ContactE0 => c.e0 = value,
-            Parameter::ContactEInf => c.e_inf = value,
-            Parameter::ContactGamma => c.gamma = value,
-            Parameter::ContactTauEps => c.tau_eps = value,
-        }
-        Scenario::new(h, i, c).unwrap()
-    }
-
     /// Central differences of the solver's model force, step `relative` of the value (or of 1
     /// for the velocities).
     fn central(s: &Scenario, p: Parameter, times: &[f64], relative: f64) -> Vec<f64> {
         let x = s.get(p);
         let step = relative * if x == 0.0 { 1.0 } else { x.abs() };
-        let up = Solution::new(&with(s, p, x + step)).unwrap();
-        let down = Solution::new(&with(s, p, x - step)).unwrap();
+        let up = Solution::new(&s.with(p, x + step).unwrap()).unwrap();
+        let down = Solution::new(&s.with(p, x - step).unwrap()).unwrap();
         times
             .iter()
             .map(|&t| (up.model_force(t) - down.model_force(t)) / (2.0 * step))
@@ -449,7 +425,7 @@ mod tests {
             let x = s.get(p);
             let step = 1e-5 * if x == 0.0 { 1.0 } else { x.abs() };
             let figures = |value: f64| {
-                let s = with(s, p, value);
+                let s = s.with(p, value).unwrap();
                 let summary = Solution::new(&s).unwrap().summary().unwrap();
                 [
                     summary.peak_force,
