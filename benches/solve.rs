@@ -9,6 +9,7 @@
 //! service writes it (`head_impact::engine::permits::answer_of`'s encoding).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use head_impact::contract::Request;
 use head_impact::contract::{Contract, ImpactRequest, Limits};
 use head_impact::domain::ImpactCase;
 use head_impact::solver::Solution;

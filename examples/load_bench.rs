@@ -13,6 +13,7 @@
 //! Prints one Markdown table row: scenario, requests/s (items/s for batch), p50 and p99
 //! latency (ms), errors; then a line `completed N` (requests, or batch items).
 
+use head_impact::contract::Request;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime};

@@ -7,6 +7,7 @@ use super::represent;
 use super::state::AppState;
 use crate::contract::locus::{LocusRequest, LocusResponse};
 use crate::contract::Problem;
+use crate::contract::Request;
 use crate::engine::permits::encoded_on_solver_pool;
 use axum::extract::State;
 use axum::http::HeaderMap;

@@ -5,9 +5,8 @@ use super::extract::JsonBody;
 use super::negotiate::JSON;
 use super::represent::answer_or_problem;
 use super::state::AppState;
-use crate::contract::impact::parse_json;
 use crate::contract::roots::RootsResponse;
-use crate::contract::{Problem, RequestError, ScenarioRequest};
+use crate::contract::{Problem, Request, ScenarioRequest};
 use crate::engine::permits::on_solver_pool;
 use axum::extract::State;
 use axum::response::Response;
@@ -43,13 +42,5 @@ pub async fn roots(State(state): State<AppState>, body: Result<JsonBody, Problem
 }
 
 fn parse(bytes: &[u8], state: &AppState) -> Result<crate::domain::Scenario, Problem> {
-    let (value, mut errors) = parse_json(bytes)?;
-    match ScenarioRequest::validate(&value, "", &state.contract().validator) {
-        Ok(scenario) if errors.is_empty() => Ok(scenario),
-        Ok(_) => Err(RequestError::Invalid(errors).into()),
-        Err(more) => {
-            errors.extend(more);
-            Err(RequestError::Invalid(errors).into())
-        }
-    }
+    ScenarioRequest::from_json_slice(bytes, &state.contract().validator).map_err(Problem::from)
 }

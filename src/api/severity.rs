@@ -8,6 +8,7 @@ use super::state::AppState;
 use crate::contract::answer::SeverityResponse;
 use crate::contract::severity::SeverityRequest;
 use crate::contract::Problem;
+use crate::contract::Request;
 use crate::engine::permits::on_solver_pool;
 use axum::extract::State;
 use axum::response::Response;

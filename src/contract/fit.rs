@@ -3,8 +3,9 @@
 
 use super::answer::ImpactResponse;
 use super::check::Validator;
-use super::impact::{in_document_order, parse_json, touches, ContactParameters, RequestError};
+use super::impact::{in_document_order, touches, ContactParameters};
 use super::impact::{ImpactRequest, ShellParameters};
+use super::request::{parse_with, RequestError};
 use crate::domain::{Field, FieldError, ImpactCase, Num};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
@@ -263,15 +264,7 @@ impl FitRequest {
         validator: &Validator,
         max_points: usize,
     ) -> Result<FitCase, RequestError> {
-        let (value, mut errors) = parse_json(body)?;
-        match Self::validate(&value, validator, max_points) {
-            Ok(case) if errors.is_empty() => Ok(case),
-            Ok(_) => Err(RequestError::Invalid(errors)),
-            Err(more) => {
-                errors.extend(more);
-                Err(RequestError::Invalid(errors))
-            }
-        }
+        parse_with(body, |value| Self::validate(&value, validator, max_points))
     }
 
     /// Validates a parsed JSON value; see [`FitRequest::from_json_slice`].

@@ -7,51 +7,13 @@
 //! shells), each reported beside the field errors whenever the fields it involves are valid.
 
 use super::check::Validator;
-use super::json::{self, JsonError};
+use super::request::Request;
 use crate::domain::{Contact, FieldError, HeadMass, ImpactCase, OutputSpec, Scenario, Shell};
 use serde::{Deserialize, Deserializer, Serialize};
 use serde_json::Value;
 use utoipa::openapi::schema::{ObjectBuilder, SchemaType, Type};
 use utoipa::openapi::{RefOr, Schema};
 use utoipa::ToSchema;
-
-/// Why a request body could not be turned into a validated computation.
-#[derive(Debug, Clone, PartialEq)]
-pub enum RequestError {
-    /// The body is not JSON (HTTP 400).
-    Syntax(String),
-    /// The body is JSON but breaks rules of the contract (HTTP 422); all of them are listed.
-    Invalid(Vec<FieldError>),
-}
-
-impl std::fmt::Display for RequestError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            RequestError::Syntax(message) => write!(f, "malformed JSON: {message}"),
-            RequestError::Invalid(errors) => {
-                write!(f, "invalid request:")?;
-                for e in errors {
-                    write!(f, " {e};")?;
-                }
-                Ok(())
-            }
-        }
-    }
-}
-
-impl std::error::Error for RequestError {}
-
-/// Parses `body` into a JSON value, repeated names and numbers beyond f64 as field errors.
-///
-/// # Errors
-/// [`RequestError::Syntax`] for bytes that are not JSON; [`RequestError::Invalid`] for a number
-/// beyond f64. Repeated names come back beside the value, to be listed with the other faults.
-pub fn parse_json(body: &[u8]) -> Result<(Value, Vec<FieldError>), RequestError> {
-    json::parse(body).map_err(|e| match e {
-        JsonError::Syntax(message) => RequestError::Syntax(message),
-        JsonError::OutOfRange(error) => RequestError::Invalid(vec![error]),
-    })
-}
 
 /// A POST /impact request: the head (body 1), the impactor (body 2), the contact law between
 /// them and, optionally, which times the force history is reported at and the head mass. SI
@@ -440,23 +402,6 @@ impl ImpactRequest {
         request.to_case(scenario).map_err(|e| vec![e])
     }
 
-    /// Parses and validates a request body.
-    ///
-    /// # Errors
-    /// [`RequestError::Syntax`] if the bytes are not JSON, [`RequestError::Invalid`] with every
-    /// violated rule otherwise (repeated names first).
-    pub fn from_json_slice(body: &[u8], validator: &Validator) -> Result<ImpactCase, RequestError> {
-        let (value, mut errors) = parse_json(body)?;
-        match Self::validate(&value, validator) {
-            Ok(case) if errors.is_empty() => Ok(case),
-            Ok(_) => Err(RequestError::Invalid(errors)),
-            Err(more) => {
-                errors.extend(more);
-                Err(RequestError::Invalid(errors))
-            }
-        }
-    }
-
     /// The domain's computation of this (schema-valid) request and its scenario.
     fn to_case(&self, scenario: Scenario) -> Result<ImpactCase, FieldError> {
         let output = match &self.output {
@@ -546,5 +491,21 @@ impl ScenarioRequest {
             Some(scenario) if errors.is_empty() => Ok(scenario),
             _ => Err(errors),
         }
+    }
+}
+
+impl Request for ImpactRequest {
+    type Case = ImpactCase;
+
+    fn from_value(value: Value, validator: &Validator) -> Result<ImpactCase, Vec<FieldError>> {
+        ImpactRequest::validate(&value, validator)
+    }
+}
+
+impl Request for ScenarioRequest {
+    type Case = Scenario;
+
+    fn from_value(value: Value, validator: &Validator) -> Result<Scenario, Vec<FieldError>> {
+        ScenarioRequest::validate(&value, "", validator)
     }
 }

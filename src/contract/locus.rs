@@ -3,7 +3,8 @@
 //! [`crate::solver::locus`] for the mathematics.
 
 use super::check::Validator;
-use super::impact::{parse_json, typed, RequestError, ScenarioRequest};
+use super::impact::{typed, ScenarioRequest};
+use super::request::Request;
 use super::roots::Frequency;
 use crate::domain::{FieldError, Scenario};
 use crate::solver::locus::Dimensionless;
@@ -108,14 +109,12 @@ pub enum LocusCase {
     },
 }
 
-impl LocusRequest {
-    /// Parses and validates a POST /root-locus body, reporting every violated rule.
-    ///
-    /// # Errors
-    /// [`RequestError::Syntax`] for malformed JSON, [`RequestError::Invalid`] listing every
-    /// violation.
-    pub fn from_json_slice(body: &[u8], validator: &Validator) -> Result<LocusCase, RequestError> {
-        let (mut value, mut errors) = parse_json(body)?;
+impl Request for LocusRequest {
+    type Case = LocusCase;
+
+    /// Validates a POST /root-locus value, reporting every violated rule.
+    fn from_value(mut value: Value, validator: &Validator) -> Result<LocusCase, Vec<FieldError>> {
+        let mut errors = Vec::new();
         // The swept tau_eps replaces the scenario's; it may be left out there.
         let min = value.pointer("/tau_eps/min").cloned();
         if let (Some(contact), Some(min)) = (
@@ -161,10 +160,9 @@ impl LocusRequest {
             _ => None,
         };
         if !errors.is_empty() {
-            return Err(RequestError::Invalid(errors));
+            return Err(errors);
         }
-        let request: LocusRequest =
-            typed(&value, "").map_err(|e| RequestError::Invalid(vec![e]))?;
+        let request: LocusRequest = typed(&value, "").map_err(|e| vec![e])?;
         Ok(match (request, scenario) {
             (LocusRequest::Physical(p), Some(scenario)) => LocusCase::Physical {
                 scenario,
@@ -183,10 +181,7 @@ impl LocusRequest {
                 points: d.zeta.points as usize,
             },
             (LocusRequest::Physical(_), None) => {
-                return Err(RequestError::Invalid(vec![FieldError::new(
-                    "scenario",
-                    "is required",
-                )]))
+                return Err(vec![FieldError::new("scenario", "is required")])
             }
         })
     }

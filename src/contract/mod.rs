@@ -17,13 +17,15 @@ pub mod locus;
 pub mod many;
 pub mod problem;
 pub mod registry;
+pub mod request;
 pub mod roots;
 pub mod severity;
 pub(crate) mod shown;
 pub mod sweep;
 pub mod uncertainty;
 
-pub use impact::{ImpactRequest, RequestError, ScenarioRequest};
+pub use impact::{ImpactRequest, ScenarioRequest};
 pub use limits::Limits;
 pub use problem::{Problem, ProblemKind};
 pub use registry::Contract;
+pub use request::{parse_with, Request, RequestError};

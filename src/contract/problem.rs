@@ -2,7 +2,7 @@
 //! and of the items of a batch or the points of a sweep that have no answer. Which problem it
 //! is, is a [`ProblemKind`]: code compares kinds, never the text of `type`.
 
-use super::impact::RequestError;
+use super::request::RequestError;
 use crate::domain::FieldError;
 use serde::{Serialize, Serializer};
 use utoipa::ToSchema;

@@ -8,10 +8,12 @@
 //! ```
 
 use super::check::Validator;
-use super::impact::{parse_json, typed, RequestError};
+use super::impact::typed;
+use super::request::Request;
 use crate::domain::{FieldError, Num};
 use crate::severity::{ChannelFrequencyClass, FilterError, Pulse, PulseArray, STANDARD_GRAVITY};
 use serde::{Deserialize, Serialize};
+use serde_json::Value;
 use utoipa::openapi::schema::{ObjectBuilder, SchemaType, Type};
 use utoipa::openapi::{RefOr, Schema};
 use utoipa::ToSchema;
@@ -168,25 +170,6 @@ impl SeverityCase {
 }
 
 impl SeverityRequest {
-    /// Parses and validates a request body.
-    ///
-    /// # Errors
-    /// [`RequestError::Syntax`] if the bytes are not JSON, [`RequestError::Invalid`] with every
-    /// violated rule otherwise.
-    pub fn from_json_slice(
-        body: &[u8],
-        validator: &Validator,
-    ) -> Result<SeverityCase, RequestError> {
-        let (value, mut errors) = parse_json(body)?;
-        errors.extend(validator.check("SeverityRequest", &value, ""));
-        if !errors.is_empty() {
-            return Err(RequestError::Invalid(errors));
-        }
-        let request: SeverityRequest =
-            typed(&value, "").map_err(|e| RequestError::Invalid(vec![e]))?;
-        request.into_case().map_err(RequestError::Invalid)
-    }
-
     /// The rules JSON Schema cannot state (equal lengths, increasing times, a sampling the
     /// filter admits), then the pulse in g.
     fn into_case(self) -> Result<SeverityCase, Vec<FieldError>> {
@@ -272,5 +255,18 @@ impl SeverityRequest {
             input,
             filter,
         })
+    }
+}
+
+impl Request for SeverityRequest {
+    type Case = SeverityCase;
+
+    fn from_value(value: Value, validator: &Validator) -> Result<SeverityCase, Vec<FieldError>> {
+        let errors = validator.check("SeverityRequest", &value, "");
+        if !errors.is_empty() {
+            return Err(errors);
+        }
+        let request: SeverityRequest = typed(&value, "").map_err(|e| vec![e])?;
+        request.into_case()
     }
 }

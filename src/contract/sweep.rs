@@ -9,7 +9,8 @@
 //! named `base.<field>`.
 
 use super::check::Validator;
-use super::impact::{parse_json, touches, typed, ImpactRequest, RequestError};
+use super::impact::{touches, typed, ImpactRequest};
+use super::request::Request;
 use crate::domain::{FieldError, ImpactCase, Num};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
@@ -187,24 +188,6 @@ impl SweepCase {
 }
 
 impl SweepRequest {
-    /// Parses and validates a request body.
-    ///
-    /// # Errors
-    /// [`RequestError::Syntax`] if the bytes are not JSON; [`RequestError::Invalid`] with every
-    /// violated rule of the sweep itself (`parameter`, `values[3]`, `range.points`, ...) or of
-    /// its base (`base.head.thickness`, ...). Errors of single points are not errors here.
-    pub fn from_json_slice(body: &[u8], validator: &Validator) -> Result<SweepCase, RequestError> {
-        let (value, mut errors) = parse_json(body)?;
-        match Self::validate(&value, validator) {
-            Ok(sweep) if errors.is_empty() => Ok(sweep),
-            Ok(_) => Err(RequestError::Invalid(errors)),
-            Err(more) => {
-                errors.extend(more);
-                Err(RequestError::Invalid(errors))
-            }
-        }
-    }
-
     /// Validates a parsed JSON value; see [`SweepRequest::from_json_slice`].
     ///
     /// # Errors
@@ -331,6 +314,14 @@ fn errors_of_every_point(points: &[SweepPoint], parameter: &str) -> Vec<FieldErr
         }
     }
     shared.unwrap_or_default()
+}
+
+impl Request for SweepRequest {
+    type Case = SweepCase;
+
+    fn from_value(value: Value, validator: &Validator) -> Result<SweepCase, Vec<FieldError>> {
+        SweepRequest::validate(&value, validator)
+    }
 }
 
 #[cfg(test)]

@@ -8,7 +8,8 @@
 
 use super::check::Validator;
 use super::fields::{numeric_field_schemas, NumericField};
-use super::impact::{optional_count, parse_json, touches, typed, ImpactRequest, RequestError};
+use super::impact::{optional_count, touches, typed, ImpactRequest};
+use super::request::Request;
 use crate::domain::{FieldError, Num};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
@@ -172,27 +173,6 @@ pub struct UncertaintyCase {
 }
 
 impl UncertaintyRequest {
-    /// Parses and validates a request body.
-    ///
-    /// # Errors
-    /// [`RequestError::Syntax`] if the bytes are not JSON; [`RequestError::Invalid`] with
-    /// every violated rule of the request itself (`vary.contact.gamma.normal.sd`, `samples`,
-    /// ...). The base is judged when the samples are drawn.
-    pub fn from_json_slice(
-        body: &[u8],
-        validator: &Validator,
-    ) -> Result<UncertaintyCase, RequestError> {
-        let (value, mut errors) = parse_json(body)?;
-        match Self::validate(&value, validator) {
-            Ok(case) if errors.is_empty() => Ok(case),
-            Ok(_) => Err(RequestError::Invalid(errors)),
-            Err(more) => {
-                errors.extend(more);
-                Err(RequestError::Invalid(errors))
-            }
-        }
-    }
-
     /// Validates a parsed JSON value; see [`UncertaintyRequest::from_json_slice`].
     ///
     /// # Errors
@@ -372,6 +352,14 @@ pub struct RiskStatistics {
     pub level: String,
     /// Of the probability (1, a fraction from 0 to 1).
     pub probability: OutputStatistics,
+}
+
+impl Request for UncertaintyRequest {
+    type Case = UncertaintyCase;
+
+    fn from_value(value: Value, validator: &Validator) -> Result<UncertaintyCase, Vec<FieldError>> {
+        UncertaintyRequest::validate(&value, validator)
+    }
 }
 
 #[cfg(test)]

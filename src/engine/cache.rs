@@ -349,6 +349,7 @@ impl ResponseCache {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::contract::Request;
     use crate::contract::{Contract, ImpactRequest, Limits};
 
     /// Case 0 of the reference file.

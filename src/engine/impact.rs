@@ -6,6 +6,7 @@ use super::cache::{Answer, Tier};
 use super::core::Engine;
 use super::offload::parse_off_the_workers;
 use super::permits::{solve_blocking, solve_inline};
+use crate::contract::Request;
 use crate::contract::{ImpactRequest, Problem};
 use crate::domain::ImpactCase;
 use bytes::Bytes;

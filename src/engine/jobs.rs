@@ -334,6 +334,7 @@ impl TierOfAll {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::contract::Request;
     use crate::contract::{Contract, ImpactRequest, Limits};
     use serde_json::Value;
 

@@ -392,6 +392,7 @@ impl TierInner {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::contract::Request;
     use crate::contract::{Contract, ImpactRequest, Limits};
 
     fn case(body: &str) -> ImpactCase {

@@ -8,6 +8,7 @@ use super::offload::parse_off_the_workers;
 use super::render::{sweep_svg, Encoding};
 use crate::contract::sweep::SweepRequest;
 use crate::contract::Problem;
+use crate::contract::Request;
 use bytes::Bytes;
 
 /// The answer of the sweep request `body` in `encoding` (JSON, or the SVG plot; CSV is

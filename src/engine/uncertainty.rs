@@ -8,6 +8,7 @@ use super::jobs::{solve_jobs, ItemAnswer, ItemReport, TierOfAll};
 use super::render::Encoding;
 use crate::contract::uncertainty::{UncertaintyRequest, UncertaintyResponse};
 use crate::contract::Problem;
+use crate::contract::Request;
 use crate::plot::{histograms_svg, Histogram};
 use crate::service::uncertainty::{risk_levels, SampleFigures};
 use bytes::Bytes;

@@ -14,7 +14,7 @@ pub fn batch_items(
     body: &[u8],
     contract: &Contract,
 ) -> Result<Vec<Result<ImpactCase, Problem>>, Problem> {
-    let (value, repeated) = crate::contract::impact::parse_json(body)?;
+    let (value, repeated) = crate::contract::request::parse_json(body)?;
     if !repeated.is_empty() {
         return Err(RequestError::Invalid(repeated).into());
     }

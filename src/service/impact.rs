@@ -6,6 +6,7 @@ use crate::contract::answer::{
     AntipodeArrivalResponse, ComplexNumber, CriteriaResponse, History, ImpactResponse,
     ImpactSeverity,
 };
+use crate::contract::Request;
 use crate::contract::{Contract, ImpactRequest, Problem};
 use crate::domain::{ImpactCase, OutputSpec};
 use crate::solver::{self, SolveError};

@@ -5,6 +5,7 @@
 //! without being held, and answered as its own problem. Blank lines (a trailing newline
 //! included) are not requests and take no index.
 
+use crate::contract::Request;
 use crate::contract::{Contract, ImpactRequest, Problem, ProblemKind};
 use crate::domain::ImpactCase;
 

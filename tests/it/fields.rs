@@ -4,6 +4,7 @@
 
 use crate::common::{case_body, validator};
 use head_impact::contract::ImpactRequest;
+use head_impact::contract::Request;
 use head_impact::domain::{Field, ImpactCase, Scenario, FIELDS};
 use std::collections::hash_map::DefaultHasher;
 use std::hash::{Hash, Hasher};

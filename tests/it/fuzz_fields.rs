@@ -12,6 +12,7 @@
 
 use crate::common::cases;
 use crate::common::validator;
+use head_impact::contract::Request;
 use head_impact::contract::{ImpactRequest, RequestError};
 use head_impact::domain::{Contact, FieldError, HeadMass, ImpactCase, OutputSpec, Scenario, Shell};
 use head_impact::math::Rng;

@@ -1,6 +1,7 @@
 //! Injury criteria against analytic pulses, a brute-force search, and published figures.
 
 use crate::common::{case_body, relative};
+use head_impact::contract::Request;
 use head_impact::math::{normal_cdf, Rng};
 use head_impact::severity::filter::{Coefficients, UNIFORM_TOLERANCE};
 use head_impact::severity::hic::exact_hic_by_rows;

@@ -1,6 +1,7 @@
 //! Request validation: every rule names its field, every violation is reported at once.
 
 use crate::common::validator;
+use head_impact::contract::Request;
 use head_impact::contract::{ImpactRequest, RequestError};
 use serde_json::{json, Value};
 

@@ -3,6 +3,7 @@
 use crate::common::validator;
 use crate::common::{cases, spawn_app, OPENAPI_FILE};
 use head_impact::api::openapi::document_json;
+use head_impact::contract::Request;
 use head_impact::contract::{ImpactRequest, Limits, RequestError};
 use serde_json::{json, Value};
 

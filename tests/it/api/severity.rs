@@ -6,6 +6,7 @@ use crate::common::{
 };
 use head_impact::api::openapi::document_json;
 use head_impact::contract::severity::SeverityRequest;
+use head_impact::contract::Request;
 use head_impact::contract::{Limits, RequestError};
 use serde_json::{json, Value};
 
