@@ -1,20 +1,13 @@
 //! The HTTP service (axum): one file per operation's handlers, beside the shared pieces.
 //!
-//! | route | handler |
-//! |---|---|
-//! | `POST /impact`, `/impact/svg`, `/impact/csv` | [`impact`] |
-//! | `POST /impact/batch`, `/impact/batch/ndjson` | [`batch`] |
-//! | `POST /impact/sweep`, `/impact/sweep/svg` | [`sweep`] |
-//! | `POST /impact/uncertainty`, `/impact/uncertainty/svg` | [`uncertainty`] |
-//! | `POST /severity` | [`severity`] |
-//! | `POST /roots` | [`roots`] |
-//! | `POST /fit` | [`fit`] |
-//! | `POST /root-locus`, `/root-locus/svg` | [`locus`] |
-//! | `GET /`, `/health`, `/metrics`, `/openapi.json`, `/docs` | [`page`], [`operations`] |
+//! The routes and their handlers are listed once, in [`routes::operations()`] (`/docs`, the
+//! Swagger UI, is added beside them by [`router::app`]).
 //!
 //! A handler reads like a command: parse (the [`extract::JsonBody`] extractor and the
 //! contract), act (one call into the [`crate::engine`]), answer (the negotiated
-//! representation). [`router::app`] builds the router from an [`AppState`];
+//! representation). The router and the OpenAPI document are both made from that list;
+//! [`router::app`] builds the router
+//! from an [`AppState`];
 //! [`Application`] binds it to a socket and serves it until a shutdown signal. Nothing here
 //! computes: the cache, the solver permits, the jobs of a batch and the streamed batch are the
 //! engine's, shared with the command line.
@@ -35,6 +28,7 @@ pub mod problem;
 pub mod represent;
 pub mod roots;
 pub mod router;
+pub mod routes;
 pub mod server;
 pub mod severity;
 pub mod state;

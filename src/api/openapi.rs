@@ -5,14 +5,12 @@
 //! `cargo run -- openapi > openapi/openapi.json`
 //! (or `UPDATE_OPENAPI=1 cargo test --test it openapi`).
 
-use super::state::AppState;
+use super::routes::operations;
 use crate::contract::registry::request_schemas;
-use crate::contract::{Limits, Problem};
-use axum::extract::State;
-use axum::http::{header, HeaderValue};
-use axum::response::{IntoResponse, Response};
+use crate::contract::Limits;
 use serde_json::Value;
 use utoipa::OpenApi;
+use utoipa_axum::router::OpenApiRouter;
 
 #[derive(OpenApi)]
 #[openapi(
@@ -50,26 +48,6 @@ Every error is an RFC 9457 problem (`application/problem+json`, schema `Problem`
 422 invalid request or solver refusal, 500 internal error, 503 overloaded. Any path not \
 listed here answers 404 with a `not-found` problem.",
     ),
-    paths(
-        super::impact::impact,
-        super::impact::impact_svg,
-        super::impact::impact_csv,
-        super::batch::batch,
-        super::batch::batch_ndjson,
-        super::sweep::sweep,
-        super::sweep::sweep_svg,
-        super::uncertainty::uncertainty,
-        super::uncertainty::uncertainty_svg,
-        super::roots::roots,
-        super::fit::fit,
-        super::locus::root_locus,
-        super::locus::root_locus_svg,
-        super::severity::severity,
-        super::operations::health,
-        super::operations::metrics,
-        openapi,
-        super::page::page
-    ),
     servers((url = "/", description = "The server that serves this document.")),
     tags(
         (name = "impact", description = "The computation."),
@@ -83,8 +61,14 @@ struct ApiDoc;
 /// The document under `limits`: the bounds the configuration sets are written into the
 /// request schemas, exactly as [`crate::contract::Contract`] enforces them.
 pub fn document(limits: &Limits) -> Value {
-    let mut document =
-        serde_json::to_value(ApiDoc::openapi()).expect("the OpenAPI document serializes");
+    let (_, api) = operations()
+        .into_iter()
+        .fold(
+            OpenApiRouter::with_openapi(ApiDoc::openapi()),
+            |router, (_, operation)| router.routes(operation),
+        )
+        .split_for_parts();
+    let mut document = serde_json::to_value(api).expect("the OpenAPI document serializes");
     // No operation needs credentials (an empty requirement: clients send nothing).
     document["security"] = Value::Array(Vec::new());
     let schemas = document
@@ -106,30 +90,4 @@ pub fn document_json(limits: &Limits) -> String {
         serde_json::to_string_pretty(&document(limits)).expect("the OpenAPI document serializes");
     text.push('\n');
     text
-}
-
-/// This OpenAPI 3.1 document (the committed `openapi/openapi.json`).
-#[utoipa::path(
-    get,
-    path = "/openapi.json",
-    tag = "operations",
-    operation_id = "openapi",
-    responses(
-        (status = 200, description = "The OpenAPI document.", body = Object, content_type = "application/json"),
-        (status = 405, description = "Only GET (and HEAD) are allowed.", body = Problem, content_type = "application/problem+json"),
-    )
-)]
-pub async fn openapi(State(state): State<AppState>) -> Response {
-    (
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("application/json"),
-        )],
-        state
-            .inner
-            .openapi
-            .get_or_init(|| document_json(&state.contract().limits).into())
-            .clone(),
-    )
-        .into_response()
 }

@@ -54,6 +54,33 @@ pub async fn metrics(State(state): State<AppState>) -> Response {
         .into_response()
 }
 
+/// This OpenAPI 3.1 document (the committed `openapi/openapi.json`).
+#[utoipa::path(
+    get,
+    path = "/openapi.json",
+    tag = "operations",
+    operation_id = "openapi",
+    responses(
+        (status = 200, description = "The OpenAPI document.", body = Object, content_type = "application/json"),
+        (status = 405, description = "Only GET (and HEAD) are allowed.", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn openapi(State(state): State<AppState>) -> Response {
+    // Made once by `router::app`, before the router serves anything.
+    let Some(document) = state.inner.openapi.get() else {
+        tracing::error!("the OpenAPI document was not made before serving");
+        return Problem::internal().into_response();
+    };
+    (
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/json"),
+        )],
+        document.clone(),
+    )
+        .into_response()
+}
+
 /// 404 for every unknown path.
 pub async fn not_found(uri: Uri) -> Problem {
     Problem::not_found(uri.path())

@@ -4,10 +4,9 @@
 use super::cache_status::{with_cache_status, CACHE_STATUS};
 use super::negotiate::NDJSON;
 use super::problem::{for_status, PROBLEM_JSON};
+use super::routes::{operations, paths_of, Guard};
 use super::state::{AppState, InFlight};
-use super::{
-    batch, fit, impact, locus, openapi, operations, page, roots, severity, sweep, uncertainty,
-};
+use super::{openapi, operations};
 use crate::contract::Problem;
 use crate::engine::permits::panic_message;
 use crate::engine::Tier;
@@ -15,7 +14,6 @@ use axum::extract::{MatchedPath, Request, State};
 use axum::http::{header, HeaderName, HeaderValue, Method, StatusCode};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
-use axum::routing::{get, post};
 use axum::Router;
 use std::time::{Duration, Instant};
 use tower_http::catch_panic::CatchPanicLayer;
@@ -25,6 +23,7 @@ use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::trace::{DefaultOnFailure, TraceLayer};
 use tracing::Level;
+use utoipa_axum::router::OpenApiRouter;
 
 /// The router with every route and middleware.
 pub fn app(state: AppState) -> Router {
@@ -39,55 +38,21 @@ pub fn app(state: AppState) -> Router {
         .inner
         .openapi
         .get_or_init(|| openapi::document_json(&state.contract().limits).into());
-    let router = Router::new()
-        .route("/impact", post(impact::impact).route_layer(cached.clone()))
-        .route(
-            "/impact/svg",
-            post(impact::impact_svg).route_layer(cached.clone()),
+    let (router, _) = operations()
+        .into_iter()
+        .fold(
+            OpenApiRouter::default(),
+            |router, (guard, (schemas, paths, method))| {
+                let method = match guard {
+                    Guard::Cached => method.route_layer(cached.clone()),
+                    Guard::Counted => method.route_layer(guarded.clone()),
+                    Guard::Open => method,
+                };
+                router.routes((schemas, paths, method))
+            },
         )
-        .route("/impact/csv", post(impact::impact_csv).route_layer(cached))
-        .route(
-            "/impact/batch",
-            post(batch::batch).route_layer(guarded.clone()),
-        )
-        .route(
-            "/impact/batch/ndjson",
-            post(batch::batch_ndjson).route_layer(guarded.clone()),
-        )
-        .route(
-            "/impact/sweep",
-            post(sweep::sweep).route_layer(guarded.clone()),
-        )
-        .route(
-            "/impact/sweep/svg",
-            post(sweep::sweep_svg).route_layer(guarded.clone()),
-        )
-        .route(
-            "/impact/uncertainty",
-            post(uncertainty::uncertainty).route_layer(guarded.clone()),
-        )
-        .route(
-            "/impact/uncertainty/svg",
-            post(uncertainty::uncertainty_svg).route_layer(guarded.clone()),
-        )
-        .route(
-            "/severity",
-            post(severity::severity).route_layer(guarded.clone()),
-        )
-        .route(
-            "/root-locus",
-            post(locus::root_locus).route_layer(guarded.clone()),
-        )
-        .route(
-            "/root-locus/svg",
-            post(locus::root_locus_svg).route_layer(guarded.clone()),
-        )
-        .route("/fit", post(fit::fit).route_layer(guarded.clone()))
-        .route("/roots", post(roots::roots).route_layer(guarded))
-        .route("/", get(page::page))
-        .route("/health", get(operations::health))
-        .route("/metrics", get(operations::metrics))
-        .route("/openapi.json", get(openapi::openapi))
+        .split_for_parts();
+    let router = router
         .merge(docs)
         .fallback(operations::not_found)
         .with_state(state.clone());
@@ -101,7 +66,10 @@ fn with_middleware(router: Router, state: AppState) -> Router {
     let cors = cors_layer(&state.inner.cors_origins);
     let mut router = router
         // Innermost first: every error answer becomes a problem before it is compressed.
-        .layer(middleware::from_fn(problem_for_every_error))
+        .layer(middleware::from_fn_with_state(
+            CachedPaths(paths_of(Guard::Cached).into()),
+            problem_for_every_error,
+        ))
         // The batch stream is not compressed: an encoder would hold its lines back.
         .layer(
             CompressionLayer::new()
@@ -229,7 +197,11 @@ async fn track(State(state): State<AppState>, request: Request, next: Next) -> R
 
 /// Turns every error answer that is not yet a problem (axum's 405, the docs' 404, ...) into
 /// one, keeping its status and headers; answers of /impact get their `Cache-Status`.
-async fn problem_for_every_error(request: Request, next: Next) -> Response {
+async fn problem_for_every_error(
+    State(CachedPaths(cached)): State<CachedPaths>,
+    request: Request,
+    next: Next,
+) -> Response {
     let path = request.uri().path().to_owned();
     let response = next.run(request).await;
     let status = response.status();
@@ -262,12 +234,15 @@ async fn problem_for_every_error(request: Request, next: Next) -> Response {
         parts.headers.insert(name, value.clone());
     }
     let response = Response::from_parts(parts, fresh.into_body());
-    let cached = matches!(path.as_str(), "/impact" | "/impact/svg" | "/impact/csv");
-    if cached && !response.headers().contains_key(CACHE_STATUS) {
+    if cached.contains(&path) && !response.headers().contains_key(CACHE_STATUS) {
         return with_cache_status(response, Tier::Miss);
     }
     response
 }
+
+/// The paths of the operations whose every answer carries `Cache-Status`.
+#[derive(Clone)]
+struct CachedPaths(std::sync::Arc<[String]>);
 
 fn answer_panic(payload: Box<dyn std::any::Any + Send + 'static>) -> Response {
     tracing::error!(panic = panic_message(payload.as_ref()), "handler panicked");
@@ -279,6 +254,7 @@ mod tests {
     use super::*;
     use crate::config::Settings;
     use axum::body::Body;
+    use axum::routing::get;
     use http_body_util::BodyExt;
     use tower::ServiceExt;
 

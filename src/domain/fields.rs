@@ -10,7 +10,7 @@
 
 use super::error::{FieldError, Num};
 
-/// A numeric field of a [`Scenario`].
+/// A numeric field of a [`super::Scenario`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Field {
     HeadRadius,

@@ -2,7 +2,7 @@
 //! format (version 0.0.4), which `GET /metrics` exposes.
 //!
 //! The hot path is atomics only: counters are `prometheus_client` counters, and the latency
-//! histograms are [`AtomicHistogram`]s. The per-request series (labelled by the caller's route
+//! histograms are atomic ([`super::histogram`]). The per-request series (labelled by the caller's route
 //! template, method and status) live in one map under a read-write lock: a request takes the
 //! read lock, and the write lock only the first time its labels are seen.
 
