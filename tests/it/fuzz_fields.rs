@@ -14,33 +14,24 @@ use crate::common::cases;
 use crate::common::validator;
 use head_impact::contract::Request;
 use head_impact::contract::{ImpactRequest, RequestError};
-use head_impact::domain::{Contact, FieldError, HeadMass, ImpactCase, OutputSpec, Scenario, Shell};
+use head_impact::domain::{HeadMass, ImpactCase, OutputSpec, Scenario};
 use head_impact::math::Rng;
 use serde_json::Value;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-/// The 17 numbers of a scenario, in the order the constructors take them: the first 17
-/// fields a sweep may vary.
-/// The 17 scenario numbers of an /impact request, as the contract lists them.
-const FIELDS: &[&str] = &[
-    "head.radius",
-    "head.thickness",
-    "head.density",
-    "head.youngs_modulus",
-    "head.poisson_ratio",
-    "head.velocity",
-    "impactor.radius",
-    "impactor.thickness",
-    "impactor.density",
-    "impactor.youngs_modulus",
-    "impactor.poisson_ratio",
-    "impactor.velocity",
-    "contact.radius",
-    "contact.e0",
-    "contact.e_inf",
-    "contact.gamma",
-    "contact.tau_eps",
-];
+/// The scenario's numbers of an /impact request: the paths of the field table, which the
+/// contract lists first among the fields a sweep may vary.
+const FIELDS: [&str; N] = {
+    let mut paths = [""; N];
+    let mut i = 0;
+    while i < N {
+        paths[i] = head_impact::domain::FIELDS[i].path;
+        i += 1;
+    }
+    paths
+};
+/// How many numbers a scenario has.
+const N: usize = head_impact::domain::FIELDS.len();
 
 #[test]
 fn the_fields_are_the_contracts_first_seventeen() {
@@ -50,7 +41,7 @@ fn the_fields_are_the_contracts_first_seventeen() {
         .into_iter()
         .map(|(p, _)| p)
         .collect();
-    assert_eq!(&listed[..17], FIELDS);
+    assert_eq!(&listed[..N], FIELDS);
 }
 
 /// Fields whose rules a change of `field` can break: its own, and the cross-field and derived
@@ -85,36 +76,16 @@ fn may_be_named(field: &str) -> Vec<String> {
     named
 }
 
-/// The 17 scenario numbers in the order of [`FIELDS`].
-fn numbers_of(request: &Value) -> [f64; 17] {
-    assert_eq!(
-        FIELDS[16], "contact.tau_eps",
-        "the scenario's numbers come first"
-    );
-    let mut out = [0.0; 17];
-    for (slot, field) in out.iter_mut().zip(FIELDS) {
+/// The scenario's numbers in the order of [`FIELDS`].
+fn numbers_of(request: &Value) -> [f64; N] {
+    FIELDS.map(|field| {
         let (body, name) = field.split_once('.').unwrap();
-        *slot = request[body][name].as_f64().unwrap();
-    }
-    out
-}
-
-fn scenario_of(x: &[f64; 17]) -> Result<Scenario, Vec<FieldError>> {
-    let head = Shell::new("head", x[0], x[1], x[2], x[3], x[4], x[5]);
-    let impactor = Shell::new("impactor", x[6], x[7], x[8], x[9], x[10], x[11]);
-    let contact = Contact::new(x[12], x[13], x[14], x[15], x[16]);
-    match (head, impactor, contact) {
-        (Ok(h), Ok(i), Ok(c)) => Scenario::new(h, i, c),
-        (h, i, c) => Err([h.err(), i.err(), c.err()]
-            .into_iter()
-            .flatten()
-            .flatten()
-            .collect()),
-    }
+        request[body][name].as_f64().unwrap()
+    })
 }
 
 /// Values that probe the floating-point range and each field's bounds near `base`.
-fn probes(base: f64, others: &[f64; 17]) -> Vec<f64> {
+fn probes(base: f64, others: &[f64; N]) -> Vec<f64> {
     let mut v = vec![
         f64::NAN,
         -f64::NAN,
@@ -228,7 +199,7 @@ fn check_solve(request: &ImpactCase, context: &str, tally: &mut Tally) {
 }
 
 /// Builds and solves a scenario whose `mutated` fields were changed.
-fn check(numbers: &[f64; 17], mutated: &[usize], tally: &mut Tally) {
+fn check(numbers: &[f64; N], mutated: &[usize], tally: &mut Tally) {
     let context = format!(
         "{:?}",
         mutated
@@ -236,7 +207,7 @@ fn check(numbers: &[f64; 17], mutated: &[usize], tally: &mut Tally) {
             .map(|&i| (FIELDS[i], numbers[i], numbers[i].to_bits()))
             .collect::<Vec<_>>()
     );
-    let built = catch_unwind(|| scenario_of(numbers))
+    let built = catch_unwind(|| Scenario::from_values(numbers))
         .unwrap_or_else(|_| panic!("{context}: a constructor panicked"));
     match built {
         Err(errors) => {
@@ -262,7 +233,7 @@ fn check(numbers: &[f64; 17], mutated: &[usize], tally: &mut Tally) {
     }
 }
 
-fn bases() -> Vec<[f64; 17]> {
+fn bases() -> Vec<[f64; N]> {
     cases()
         .iter()
         .map(|case| numbers_of(&case["request"]))
@@ -332,7 +303,7 @@ fn random_bits_in_several_fields_are_rejected_by_name_or_solved_finite() {
 #[test]
 fn head_mass_and_output_options_at_the_probes() {
     let reference = bases()[0];
-    let scenario = scenario_of(&reference).unwrap();
+    let scenario = Scenario::from_values(&reference).unwrap();
     let mut tally = Tally::default();
     for probe in probes(4.5, &reference) {
         match HeadMass::new(probe) {
