@@ -26,17 +26,17 @@ pub(super) fn theta_of(
     scenario: &Scenario,
     seed: Option<Parameter>,
 ) -> ([Real; THETA], Real, Real) {
-    let (h, i, c) = (scenario.head(), scenario.impactor(), scenario.contact());
-    let is = |p: Parameter| seed == Some(p);
-    let r0 = Real::new(c.radius(), is(Parameter::ContactRadius));
-    let e0 = Real::new(c.e0(), is(Parameter::ContactE0));
-    let e_inf = Real::new(c.e_inf(), is(Parameter::ContactEInf));
-    let gamma = Real::new(c.gamma(), is(Parameter::ContactGamma));
-    let tau_eps = Real::new(c.tau_eps(), is(Parameter::ContactTauEps));
+    use Parameter as P;
+    // Each field as a dual number, its tangent seeded when it is the one differentiated.
+    let real = |p: Parameter| Real::new(scenario.get(p), seed == Some(p));
+    let r0 = real(P::ContactRadius);
+    let e0 = real(P::ContactE0);
+    let e_inf = real(P::ContactEInf);
+    let gamma = real(P::ContactGamma);
+    let tau_eps = real(P::ContactTauEps);
     // BodyDerived::of: (B, m) of one shell.
-    let body = |fields: [(f64, Parameter); 6]| {
-        let [radius, thickness, density, modulus, poisson, velocity] =
-            fields.map(|(v, p)| Real::new(v, is(p)));
+    let body = |fields: [Parameter; 6]| {
+        let [radius, thickness, density, modulus, poisson, velocity] = fields.map(real);
         let g1 = (modulus / (density * (poisson * poisson).scale(-1.0).plus(1.0))).sqrt();
         let g2 = (modulus / (poisson.plus(1.0).scale(2.0) * density)).sqrt();
         let ratio = r0 / radius;
@@ -44,22 +44,21 @@ pub(super) fn theta_of(
         let mass = density * r0 * r0 * thickness.scale(PI);
         (damping, mass, velocity)
     };
-    use Parameter as P;
     let (bh, mh, vh) = body([
-        (h.radius(), P::HeadRadius),
-        (h.thickness(), P::HeadThickness),
-        (h.density(), P::HeadDensity),
-        (h.youngs_modulus(), P::HeadYoungsModulus),
-        (h.poisson_ratio(), P::HeadPoissonRatio),
-        (h.velocity(), P::HeadVelocity),
+        P::HeadRadius,
+        P::HeadThickness,
+        P::HeadDensity,
+        P::HeadYoungsModulus,
+        P::HeadPoissonRatio,
+        P::HeadVelocity,
     ]);
     let (bi, mi, vi) = body([
-        (i.radius(), P::ImpactorRadius),
-        (i.thickness(), P::ImpactorThickness),
-        (i.density(), P::ImpactorDensity),
-        (i.youngs_modulus(), P::ImpactorYoungsModulus),
-        (i.poisson_ratio(), P::ImpactorPoissonRatio),
-        (i.velocity(), P::ImpactorVelocity),
+        P::ImpactorRadius,
+        P::ImpactorThickness,
+        P::ImpactorDensity,
+        P::ImpactorYoungsModulus,
+        P::ImpactorPoissonRatio,
+        P::ImpactorVelocity,
     ]);
     let omega = (e_inf / mh + e_inf / mi).sqrt();
     let omega2 = omega * omega;
