@@ -651,8 +651,8 @@ mod tests {
         assert!(e.contains("cache.redis_timeout_ms"), "{e}");
     }
 
-    /// The messages a layering library would have to match (issue 12: figment named neither the
-    /// variable nor the known keys, and read comma lists as one string).
+    /// The messages a layering library would have to match (figment names neither the variable
+    /// nor the known keys, and reads comma lists as one string).
     #[test]
     fn an_unknown_variable_is_named_with_the_keys_it_could_have_meant() {
         let e = Settings::load(None, env(&[("HEAD_IMPACT_LIMITS__MAX_SAMPLS", "1")]))

@@ -132,8 +132,8 @@ type KeyHasher = foldhash::fast::RandomState;
 ///
 /// moka's table hashes every key again whenever it grows or sheds the tombstones of evicted
 /// entries, which under a stream of distinct requests is all the time: hashing each request's
-/// 21 words (or a body's bytes) there, through a pointer to each, was 5 % of the server's CPU.
-/// The table hashes this one word instead, held in the key itself.
+/// key words (or a body's bytes) there, through a pointer to each, costs about 5 % of the
+/// server's CPU. The table hashes this one word instead, held in the key itself.
 #[derive(Debug, Clone)]
 struct Hashed<K> {
     hash: u64,
