@@ -57,6 +57,19 @@ pub struct ServerSettings {
     pub stream_timeout_ms: u64,
     /// Most open client connections; a new one beyond it is closed at once.
     pub max_connections: usize,
+    /// Longest a streamed batch may go without progress: no byte of its body read and no
+    /// answer line taken (ms).
+    pub stream_idle_timeout_ms: u64,
+    /// Memory budget of all answers being built or queued at once (bytes).
+    pub answer_memory_bytes: usize,
+    /// Directory of the spool files of streamed answers; empty = the system's temporary
+    /// directory.
+    pub spool_dir: String,
+    /// Most bytes of answer lines one stream spools to disk while its client is not reading;
+    /// 0 = no spooling.
+    pub spool_max_bytes: u64,
+    /// Largest answer compressed when the client accepts gzip (bytes); 0 = no compression.
+    pub compression_max_bytes: usize,
 }
 
 /// `[limits]`.
@@ -73,6 +86,8 @@ pub struct LimitSettings {
     pub max_sweep_points: usize,
     /// Most samples of one POST /impact/uncertainty.
     pub max_uncertainty_samples: usize,
+    /// Most bytes of an answer built whole (batch JSON array, sweep).
+    pub max_answer_bytes: usize,
 }
 
 /// `[cache]`.
@@ -203,6 +218,7 @@ impl Settings {
             max_batch: self.limits.max_batch,
             max_sweep_points: self.limits.max_sweep_points,
             max_uncertainty_samples: self.limits.max_uncertainty_samples,
+            max_answer_bytes: self.limits.max_answer_bytes,
         }
     }
 
@@ -272,6 +288,23 @@ const RULES: &[Rule] = &[
         positive(s.server.max_connections)
     }),
     ("server.max_in_flight", |s| positive(s.server.max_in_flight)),
+    ("server.stream_idle_timeout_ms", |s| {
+        positive(s.server.stream_idle_timeout_ms)
+    }),
+    ("limits.max_answer_bytes", |s| {
+        let largest = crate::contract::answer::largest_answer_bytes(
+            s.limits.max_samples.max(s.limits.max_times),
+        );
+        at_least(s.limits.max_answer_bytes, largest)
+            .map_err(|why| format!("{why} (the largest single /impact answer)"))
+    }),
+    ("server.answer_memory_bytes", |s| {
+        at_least(
+            s.server.answer_memory_bytes,
+            s.limits.max_answer_bytes.saturating_mul(2),
+        )
+        .map_err(|why| format!("{why} (twice limits.max_answer_bytes)"))
+    }),
     ("limits.max_samples", |s| at_least(s.limits.max_samples, 2)),
     ("limits.max_times", |s| at_least(s.limits.max_times, 1)),
     ("limits.max_batch", |s| at_least(s.limits.max_batch, 1)),
@@ -661,7 +694,7 @@ mod tests {
         assert_eq!(
             e,
             "configuration error: unknown environment variable HEAD_IMPACT_LIMITS__MAX_SAMPLS: \
-             [limits] has no key \"max_sampls\" (known keys: max_batch, max_samples, \
+             [limits] has no key \"max_sampls\" (known keys: max_answer_bytes, max_batch, max_samples, \
              max_sweep_points, max_times, max_uncertainty_samples)"
         );
         let e = Settings::load(None, env(&[("HEAD_IMPACT_SRV__BIND", "x")]))

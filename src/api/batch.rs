@@ -12,15 +12,15 @@ use super::cache_status::with_cache_status;
 use super::documented::PostErrors;
 use super::extract::JsonBody;
 use super::negotiate::{self, JSON, NDJSON};
-use super::represent::answer_in;
+use super::represent::answer_held;
 use super::state::{AppState, InFlight};
 use crate::contract::many::{BatchItem, BatchRequest};
 #[allow(unused_imports)]
 use crate::contract::ImpactRequest;
 use crate::contract::Problem;
-use crate::engine::batch::{items, json_array, lines};
-use crate::engine::jobs::{all_hits, solve_in_order};
-use crate::engine::streamed;
+use crate::engine::batch::{items, lines, whole, Jobs};
+use crate::engine::spool;
+use crate::engine::streamed::{self, Progress, StreamBounds};
 use axum::body::Body;
 use axum::extract::{FromRequest, Request, State};
 use axum::http::{header, HeaderMap, HeaderValue};
@@ -29,9 +29,6 @@ use bytes::Bytes;
 use futures_util::StreamExt;
 use std::convert::Infallible;
 use tokio::sync::mpsc;
-
-/// Most bytes of ready lines sent in one frame of the stream.
-const FRAME_BYTES: usize = 256 * 1024;
 
 /// Solves many `/impact` requests at once.
 ///
@@ -56,7 +53,7 @@ const FRAME_BYTES: usize = 256 * 1024;
                 ("Cache-Status" = String, description = "`head-impact; hit; detail=memory` when every item that reached the cache was served from it (`detail=redis` when some came from the Redis shared by the replicas), `head-impact; fwd=miss` otherwise. Per-item hits and misses are counted in head_impact_cache_hits_total / _misses_total."),
                 ("x-request-id" = String, description = "The request's id (the client's, or a new UUID).")
             )),
-        (status = 422, description = "The body is not a JSON array, or holds more than limits.max_batch requests (`invalid-request`, field `request body`). Problems of single items are not errors of the batch: they are answered in the item.",
+        (status = 422, description = "The body is not a JSON array, holds more than limits.max_batch requests, or its answer would take more than limits.max_answer_bytes (16 KiB + 50 bytes a history sample an item; ask for application/x-ndjson, which has no such bound) (`invalid-request`, field `request body`). Problems of single items are not errors of the batch: they are answered in the item.",
             body = Problem, content_type = "application/problem+json"),
         PostErrors,
     )
@@ -76,13 +73,12 @@ pub async fn batch(State(state): State<AppState>, request: Request) -> Response 
         Err(problem) => return problem.into_response(),
     };
     if media == NDJSON {
-        return ndjson_answer(lines(state.engine(), jobs));
+        return ndjson_lines(&state, jobs);
     }
-    let reports = solve_in_order(state.engine(), jobs).await;
-    with_cache_status(
-        answer_in(JSON, json_array(&reports).into()),
-        all_hits(&reports),
-    )
+    match whole(state.engine(), jobs).await {
+        Ok((answer, tier)) => with_cache_status(answer_held(JSON, answer), tier),
+        Err(problem) => problem.into_response(),
+    }
 }
 
 /// Solves many `/impact` requests at once, streaming each answer as it is known.
@@ -118,7 +114,7 @@ pub async fn batch_ndjson(State(state): State<AppState>, request: Request) -> Re
         Err(problem) => Err(problem),
     };
     match jobs {
-        Ok(jobs) => ndjson_answer(lines(state.engine(), jobs)),
+        Ok(jobs) => ndjson_lines(&state, jobs),
         Err(problem) => problem.into_response(),
     }
 }
@@ -137,7 +133,9 @@ fn is_ndjson(headers: &HeaderMap) -> bool {
 }
 
 /// A batch streamed in: its lines are solved as they arrive and answered as a stream, each line
-/// at most `server.body_limit_bytes`, the whole within `server.stream_timeout_ms`.
+/// at most `server.body_limit_bytes`, the whole within `server.stream_timeout_ms`, ended after
+/// `server.stream_idle_timeout_ms` without progress; lines the client does not read yet are
+/// spooled (`server.spool_max_bytes`).
 async fn streamed_in(state: &AppState, request: Request) -> Response {
     let (answers, lines) = mpsc::channel(streamed::ANSWERS_QUEUED);
     let request_permit = request
@@ -151,31 +149,51 @@ async fn streamed_in(state: &AppState, request: Request) -> Response {
     let first = chunks.next().await;
     let chunks = futures_util::stream::iter(first).chain(chunks);
     let engine = state.engine().clone();
-    let (line_limit, timeout) = (engine.line_limit(), Some(state.stream_timeout()));
-    let stream = streamed::solve_stream(engine, chunks, line_limit, timeout, answers);
+    let bounds = stream_bounds(state);
+    let body = spool::frames(
+        lines,
+        engine.streams(),
+        engine.streams().spool_max_bytes,
+        bounds.progress.clone(),
+    );
+    let line_limit = engine.line_limit();
+    let stream = streamed::solve_stream(engine, chunks, line_limit, bounds, answers);
     tokio::spawn(async move {
         // The stream counts against server.max_in_flight until its last line, not its head only.
         let _in_flight = request_permit;
         stream.await
     });
-    ndjson_answer(lines)
+    ndjson_answer(body)
 }
 
-/// An `application/x-ndjson` answer of `lines`: every line that is ready goes out in one frame.
-fn ndjson_answer(lines: mpsc::Receiver<Vec<u8>>) -> Response {
-    let frames = futures_util::stream::unfold(lines, |mut lines| async move {
-        let mut frame = lines.recv().await?;
-        while frame.len() < FRAME_BYTES {
-            match lines.try_recv() {
-                Ok(line) => frame.extend_from_slice(&line),
-                Err(_) => break,
-            }
-        }
-        Some((Ok::<_, Infallible>(Bytes::from(frame)), lines))
-    });
+/// The bounds of a stream of this server: `server.stream_timeout_ms` and
+/// `server.stream_idle_timeout_ms`, from now.
+fn stream_bounds(state: &AppState) -> StreamBounds {
+    StreamBounds {
+        timeout: Some(state.stream_timeout()),
+        idle: Some(state.engine().streams().idle_timeout),
+        progress: Progress::new(),
+    }
+}
+
+/// The `application/x-ndjson` answer of a batch sent whole: its lines as they are solved, in
+/// memory only (the body has been read: nothing waits for the client to read).
+fn ndjson_lines(state: &AppState, jobs: Jobs) -> Response {
+    let bounds = stream_bounds(state);
+    let lines = lines(state.engine(), jobs, &bounds);
+    ndjson_answer(spool::frames(
+        lines,
+        state.engine().streams(),
+        0,
+        bounds.progress,
+    ))
+}
+
+/// An `application/x-ndjson` answer of `frames`.
+fn ndjson_answer(frames: impl futures_util::Stream<Item = Bytes> + Send + 'static) -> Response {
     (
         [(header::CONTENT_TYPE, HeaderValue::from_static(NDJSON))],
-        Body::from_stream(frames),
+        Body::from_stream(frames.map(Ok::<_, Infallible>)),
     )
         .into_response()
 }

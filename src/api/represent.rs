@@ -2,7 +2,9 @@
 
 use super::negotiate::{CSV, CSV_CONTENT_TYPE, JSON, SVG};
 use crate::contract::Problem;
+use crate::engine::budget::{HeldAnswer, Reservation};
 use crate::engine::Encoding;
+use axum::body::Body;
 use axum::http::{header, HeaderValue};
 use axum::response::{IntoResponse, Response};
 use bytes::Bytes;
@@ -19,6 +21,43 @@ pub fn answer_in(media: &'static str, body: Bytes) -> Response {
         body,
     )
         .into_response()
+}
+
+/// [`answer_in`] of an answer that holds bytes of the answer memory budget until it has been
+/// written to the client (or the connection is gone).
+pub fn answer_held(media: &'static str, answer: HeldAnswer) -> Response {
+    let mut response = answer_in(media, Bytes::new());
+    *response.body_mut() = Body::new(HeldBody {
+        body: Some(answer.body),
+        _held: answer.held,
+    });
+    response
+}
+
+/// A body of one frame that keeps its reservation until it is dropped.
+struct HeldBody {
+    body: Option<Bytes>,
+    _held: Reservation,
+}
+
+impl http_body::Body for HeldBody {
+    type Data = Bytes;
+    type Error = std::convert::Infallible;
+
+    fn poll_frame(
+        mut self: std::pin::Pin<&mut Self>,
+        _: &mut std::task::Context<'_>,
+    ) -> std::task::Poll<Option<Result<http_body::Frame<Bytes>, Self::Error>>> {
+        std::task::Poll::Ready(self.body.take().map(|b| Ok(http_body::Frame::data(b))))
+    }
+
+    fn is_end_stream(&self) -> bool {
+        self.body.is_none()
+    }
+
+    fn size_hint(&self) -> http_body::SizeHint {
+        http_body::SizeHint::with_exact(self.body.as_ref().map_or(0, |b| b.len() as u64))
+    }
 }
 
 /// The 200 answer of `result` in `media`, or its problem.

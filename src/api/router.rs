@@ -70,10 +70,16 @@ fn with_middleware(router: Router, state: AppState) -> Router {
             CachedPaths(paths_of(Guard::Cached).into()),
             problem_for_every_error,
         ))
-        // The batch stream is not compressed: an encoder would hold its lines back.
+        // The batch stream is not compressed: an encoder would hold its lines back. Nor are
+        // answers over server.compression_max_bytes: gzip runs on the async workers that
+        // answer every request, and at about 100 MB/s a 2.6 MB history would hold one of
+        // them for tens of milliseconds.
         .layer(
-            CompressionLayer::new()
-                .compress_when(DefaultPredicate::new().and(NotForContentType::const_new(NDJSON))),
+            CompressionLayer::new().compress_when(
+                DefaultPredicate::new()
+                    .and(NotForContentType::const_new(NDJSON))
+                    .and(AtMost(state.inner.compression_max_bytes as u64)),
+            ),
         );
     if let Some(cors) = cors {
         router = router.layer(cors);
@@ -238,6 +244,23 @@ async fn problem_for_every_error(
         return with_cache_status(response, Tier::Miss);
     }
     response
+}
+
+/// Compress only answers of known size up to this many bytes (0: none).
+#[derive(Clone, Copy)]
+struct AtMost(u64);
+
+impl Predicate for AtMost {
+    fn should_compress<B>(&self, response: &axum::http::Response<B>) -> bool
+    where
+        B: axum::body::HttpBody,
+    {
+        response
+            .body()
+            .size_hint()
+            .exact()
+            .is_some_and(|size| size <= self.0)
+    }
 }
 
 /// The paths of the operations whose every answer carries `Cache-Status`.

@@ -45,6 +45,8 @@ pub(crate) struct Inner {
     /// The number of in-flight permits.
     pub(crate) max_in_flight: usize,
     pub(crate) cors_origins: Vec<String>,
+    /// Largest answer compressed (`server.compression_max_bytes`).
+    pub(crate) compression_max_bytes: usize,
     pub(crate) health: Bytes,
     /// The OpenAPI document under this contract's limits, made once ([`super::router::app`]).
     pub(crate) openapi: OnceLock<Bytes>,
@@ -67,6 +69,7 @@ impl AppState {
                 in_flight: Arc::new(Semaphore::new(settings.server.max_in_flight)),
                 max_in_flight: settings.server.max_in_flight,
                 cors_origins: settings.cors.allowed_origins.clone(),
+                compression_max_bytes: settings.server.compression_max_bytes,
                 health: health.into(),
                 openapi: OnceLock::new(),
             }),

@@ -39,7 +39,7 @@ use axum::response::{IntoResponse, Response};
                 ("Cache-Status" = String, description = "`head-impact; hit; detail=memory` when every valid point was served from the cache (`detail=redis` when some came from the Redis shared by the replicas), `head-impact; fwd=miss` otherwise."),
                 ("x-request-id" = String, description = "The request's id (the client's, or a new UUID).")
             )),
-        (status = 422, description = "The sweep breaks rules of the contract, every violation in `errors` (`invalid-request`): `parameter` not a numeric field, neither or both of `values` and `range`, a non-number in `values`, more than limits.max_sweep_points points, `range` invalid, `history` not a boolean, unknown fields, or a fault of the base on another field than the swept one (`base.head.thickness`, ...).",
+        (status = 422, description = "The sweep breaks rules of the contract, every violation in `errors` (`invalid-request`): `parameter` not a numeric field, neither or both of `values` and `range`, a non-number in `values`, more than limits.max_sweep_points points, an answer that would take more than limits.max_answer_bytes (16 KiB + 50 bytes a history sample a point; `values` or `range.points` and `base.output.samples`), `range` invalid, `history` not a boolean, unknown fields, or a fault of the base on another field than the swept one (`base.head.thickness`, ...).",
             body = Problem, content_type = "application/problem+json"),
         NotAcceptable,
         PostErrors,
@@ -94,7 +94,7 @@ async fn answered(
         Err(problem) => Err(problem),
     };
     match answer {
-        Ok((bytes, tier)) => with_cache_status(represent::answer_in(media, bytes), tier),
+        Ok((answer, tier)) => with_cache_status(represent::answer_held(media, answer), tier),
         Err(problem) => problem.into_response(),
     }
 }

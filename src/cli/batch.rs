@@ -59,15 +59,15 @@ pub fn run(settings: &Settings, file: &Path) -> ExitCode {
             engine.clone(),
             Box::pin(chunks),
             engine.line_limit(),
-            // No stream timeout on the command line: the run ends with its input.
-            None,
+            // No timeouts on the command line: the run ends with its input.
+            streamed::StreamBounds::none(),
             answers,
         ));
         let bar = progress.bar.clone();
         let writer = tokio::task::spawn_blocking(move || -> std::io::Result<()> {
             let mut out = std::io::BufWriter::with_capacity(READ_BYTES, std::io::stdout().lock());
             while let Some(line) = lines.blocking_recv() {
-                out.write_all(&line)?;
+                out.write_all(&line.bytes)?;
                 if let Some(bar) = &bar {
                     bar.inc(1);
                 }

@@ -40,6 +40,25 @@ pub struct ImpactResponse {
     pub sensitivities: Option<Sensitivities>,
 }
 
+/// Most bytes of one history number in JSON with its comma (`-2.2250738585072014e-308,`).
+const NUMBER_BYTES: usize = 25;
+/// Most bytes of an answer besides its history numbers: the figures, derived quantities, poles,
+/// severity block and sensitivities (about 2.6 KB without sensitivities and 10.5 KB with them
+/// for the reference cases).
+const FIXED_BYTES: usize = 16 * 1024;
+
+/// An upper bound of the bytes of the `POST /impact` answer of `case`, known before it is
+/// solved: what the answer-size limits (`limits.max_answer_bytes`) and the answer memory
+/// budget weigh a request by.
+pub fn answer_bytes_bound(case: &crate::domain::ImpactCase) -> usize {
+    largest_answer_bytes(case.output().times_count())
+}
+
+/// [`answer_bytes_bound`] of any answer whose history has `samples` times.
+pub fn largest_answer_bytes(samples: usize) -> usize {
+    FIXED_BYTES.saturating_add(samples.saturating_mul(2 * NUMBER_BYTES))
+}
+
 impl ImpactResponse {
     /// The answer as JSON, the exact bytes of a 200 body, without spare capacity.
     ///
@@ -50,7 +69,7 @@ impl ImpactResponse {
     /// The answer cannot be serialized (a bug).
     pub fn to_json(&self) -> serde_json::Result<Vec<u8>> {
         let numbers = self.history.time.len() + self.history.force.len();
-        let mut body = Vec::with_capacity(4096 + 25 * numbers);
+        let mut body = Vec::with_capacity(4096 + NUMBER_BYTES * numbers);
         serde_json::to_writer(&mut body, self)?;
         // The cache weighs bodies by length: spare capacity would be memory it does not count.
         body.shrink_to_fit();

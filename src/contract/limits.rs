@@ -1,6 +1,8 @@
 //! The size limits of requests, set by the configuration, and where they enter the schemas:
 //! the document a server publishes states the bounds it enforces.
 
+use super::answer::answer_bytes_bound;
+use crate::domain::{FieldError, ImpactCase};
 use serde_json::{Map, Value};
 
 /// Size limits of one request (`[limits]` of the configuration).
@@ -16,6 +18,9 @@ pub struct Limits {
     pub max_sweep_points: usize,
     /// Most samples of one POST /impact/uncertainty.
     pub max_uncertainty_samples: usize,
+    /// Most bytes of an answer built whole (a batch's JSON array, a sweep), weighed before it
+    /// is computed by [`crate::contract::answer::answer_bytes_bound`] of each item.
+    pub max_answer_bytes: usize,
 }
 
 impl Default for Limits {
@@ -27,11 +32,43 @@ impl Default for Limits {
             max_batch: 1000,
             max_sweep_points: 1000,
             max_uncertainty_samples: 20_000,
+            max_answer_bytes: 64 * 1024 * 1024,
         }
     }
 }
 
 impl Limits {
+    /// The bytes the whole answer of `cases` may take (the sum of their
+    /// [`answer_bytes_bound`]s), if it is within `max_answer_bytes`.
+    ///
+    /// # Errors
+    /// One error on each of `fields` (the fields that make the answer large: the number of
+    /// items and their samples), saying how large the answer would be and how to ask for less.
+    pub fn whole_answer<'a>(
+        &self,
+        cases: impl IntoIterator<Item = &'a ImpactCase>,
+        fields: &[&str],
+    ) -> Result<usize, Vec<FieldError>> {
+        let (mut bytes, mut items, mut most_samples) = (0usize, 0usize, 0usize);
+        for case in cases {
+            bytes = bytes.saturating_add(answer_bytes_bound(case));
+            items += 1;
+            most_samples = most_samples.max(case.output().times_count());
+        }
+        if bytes <= self.max_answer_bytes {
+            return Ok(bytes);
+        }
+        let message = format!(
+            "the answer would take up to {bytes} bytes ({items} items of up to {most_samples} history samples, about {} bytes each); at most limits.max_answer_bytes = {} are answered whole: ask for fewer items or samples, or for the answer as application/x-ndjson (POST /impact/batch/ndjson), which is sent line by line",
+            bytes / items.max(1),
+            self.max_answer_bytes
+        );
+        Err(fields
+            .iter()
+            .map(|field| FieldError::new(*field, message.clone()))
+            .collect())
+    }
+
     /// Writes these limits into `schemas` (`components.schemas`): each is a (component,
     /// property, keyword) whose value the configuration decides.
     pub fn apply(&self, schemas: &mut Map<String, Value>) {

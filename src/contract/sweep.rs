@@ -156,6 +156,8 @@ pub struct SweepCase {
     parameter: String,
     history: bool,
     points: Vec<SweepPoint>,
+    /// The field that says how many points there are: `values` or `range.points`.
+    count_field: &'static str,
 }
 
 /// One point of a sweep.
@@ -176,6 +178,10 @@ impl SweepCase {
     /// Whether each point's answer includes the force history.
     pub fn history(&self) -> bool {
         self.history
+    }
+    /// The field that says how many points there are: `values` or `range.points`.
+    pub fn count_field(&self) -> &'static str {
+        self.count_field
     }
     /// The points, in the order of `values` (or from `range.min` to `range.max`).
     pub fn points(&self) -> &[SweepPoint] {
@@ -201,12 +207,12 @@ impl SweepRequest {
             return Err(errors);
         }
         let request: SweepRequest = typed(value, "").map_err(|e| vec![e])?;
-        let (base, parameter, values, history) = match request {
-            SweepRequest::Values(s) => (s.base, s.parameter, s.values, s.history),
+        let (base, parameter, values, history, count_field) = match request {
+            SweepRequest::Values(s) => (s.base, s.parameter, s.values, s.history, "values"),
             SweepRequest::Range(s) => {
                 let scale = s.range.scale.unwrap_or(RangeScale::Linear);
                 let values = scale.values(s.range.min, s.range.max, s.range.points as usize);
-                (s.base, s.parameter, values, s.history)
+                (s.base, s.parameter, values, s.history, "range.points")
             }
         };
         let points: Vec<SweepPoint> = values
@@ -234,6 +240,7 @@ impl SweepRequest {
             parameter,
             history: history.unwrap_or(false),
             points,
+            count_field,
         })
     }
 }

@@ -3,6 +3,7 @@
 //! service, `head-impact batch`) builds one from [`Settings`] and hands it to the operations
 //! of this layer.
 
+use super::budget::Budget;
 use super::cache::ResponseCache;
 use super::metrics::{LoadGauges, Metrics};
 use super::redis_tier::RedisTier;
@@ -25,10 +26,28 @@ struct Inner {
     /// Most bytes of one line of a streamed batch (`server.body_limit_bytes`).
     line_limit: usize,
     solver_permits: Arc<Semaphore>,
+    /// The turn of the chunks of many-item work to wait for a solver permit
+    /// ([`Engine::chunk_solver_permit`]).
+    chunk_turn: tokio::sync::Mutex<()>,
     /// The number of solver permits (`solver.max_concurrent`).
     solver_concurrency: usize,
     cache: ResponseCache,
     metrics: Arc<Metrics>,
+    /// `server.answer_memory_bytes`.
+    answer_memory: Budget,
+    /// How streams are bounded (`server.stream_idle_timeout_ms`, the spool).
+    streams: StreamSettings,
+}
+
+/// How a stream is bounded: its idle timeout and its spool.
+#[derive(Debug, Clone)]
+pub struct StreamSettings {
+    /// Longest a stream may go without progress (`server.stream_idle_timeout_ms`).
+    pub idle_timeout: Duration,
+    /// Where answer lines are spooled (`server.spool_dir`; empty: the temporary directory).
+    pub spool_dir: std::path::PathBuf,
+    /// Most bytes one stream spools (`server.spool_max_bytes`; 0: none).
+    pub spool_max_bytes: u64,
 }
 
 impl Engine {
@@ -53,10 +72,21 @@ impl Engine {
                 contract,
                 line_limit: settings.server.body_limit_bytes,
                 solver_permits: Arc::new(Semaphore::new(settings.solver_concurrency())),
+                chunk_turn: tokio::sync::Mutex::new(()),
                 solver_concurrency: settings.solver_concurrency(),
                 cache: ResponseCache::new(settings.cache.max_bytes, settings.cache_ttl())
                     .with_redis(redis),
                 metrics,
+                answer_memory: Budget::new(settings.server.answer_memory_bytes),
+                streams: StreamSettings {
+                    idle_timeout: Duration::from_millis(settings.server.stream_idle_timeout_ms),
+                    spool_dir: if settings.server.spool_dir.is_empty() {
+                        std::env::temp_dir()
+                    } else {
+                        settings.server.spool_dir.clone().into()
+                    },
+                    spool_max_bytes: settings.server.spool_max_bytes,
+                },
             }),
         }
     }
@@ -95,6 +125,16 @@ impl Engine {
         self.inner.line_limit
     }
 
+    /// The memory budget of answers being built or queued (`server.answer_memory_bytes`).
+    pub fn answer_memory(&self) -> &Budget {
+        &self.inner.answer_memory
+    }
+
+    /// How streams are bounded.
+    pub fn streams(&self) -> &StreamSettings {
+        &self.inner.streams
+    }
+
     /// A solver permit (`solver.max_concurrent`), waiting for one to be free; it moves into
     /// the blocking task so that it is held while the work really runs.
     ///
@@ -102,6 +142,21 @@ impl Engine {
     /// The semaphore is closed (never, while the engine lives).
     pub async fn solver_permit(&self) -> Result<OwnedSemaphorePermit, tokio::sync::AcquireError> {
         self.inner.solver_permits.clone().acquire_owned().await
+    }
+
+    /// A solver permit for one chunk of a batch, sweep, stream or uncertainty study. The
+    /// permits are handed out first come, first served, so the chunks of a few streams
+    /// queued before a small `/impact` would all be served before it; here the chunks take
+    /// turns to queue, one at a time, so that a request that arrives waits for at most the
+    /// chunks running and one more, however many streams are waiting.
+    ///
+    /// # Errors
+    /// The semaphore is closed (never, while the engine lives).
+    pub async fn chunk_solver_permit(
+        &self,
+    ) -> Result<OwnedSemaphorePermit, tokio::sync::AcquireError> {
+        let _turn = self.inner.chunk_turn.lock().await;
+        self.solver_permit().await
     }
 
     /// The number of solver permits (`solver.max_concurrent`).

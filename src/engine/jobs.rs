@@ -13,9 +13,11 @@
 //! - each item's answer is reported as soon as it is known, which is what the
 //!   `application/x-ndjson` stream of a batch sends.
 
+use super::budget::{Reservation, Window};
 use super::cache::{Answer, InternalError, Solved, Tier};
 use super::core::Engine;
 use super::permits::counted;
+use crate::contract::answer::answer_bytes_bound;
 use crate::contract::{Problem, ProblemKind};
 use crate::domain::ImpactCase;
 use std::collections::HashMap;
@@ -26,6 +28,9 @@ use tokio::sync::mpsc;
 
 /// Largest number of items one worker solves under one permit before it lets others queue.
 const MAX_CHUNK: usize = 32;
+/// Most output samples of one chunk's items together (two items of 65,536 samples), so that
+/// a chunk of large items holds its permit no longer than one of small ones.
+const CHUNK_SAMPLES: usize = 131_072;
 
 /// What one item of a batch (or one point of a sweep) answers.
 #[derive(Debug, Clone)]
@@ -46,6 +51,9 @@ pub struct ItemReport {
     pub answer: ItemAnswer,
     /// The cache tier that served the answer ([`Tier::Miss`]: solved, or invalid).
     pub cache: Tier,
+    /// The bytes this answer holds in its stream's window, given back when the last report
+    /// of its chunk is dropped (`None` outside a stream).
+    pub held: Option<Arc<Reservation>>,
 }
 
 impl ItemReport {
@@ -99,14 +107,27 @@ struct Job {
     indices: Vec<usize>,
 }
 
+impl Job {
+    /// The bytes its answer lines may take: one bound a position.
+    fn bytes(&self) -> usize {
+        answer_bytes_bound(&self.request).saturating_mul(self.indices.len())
+    }
+}
+
 /// Solves `jobs` (item `i` is `jobs[i]`), sending every item's report to `sink` as soon as it
 /// is known: invalid items and cache hits at once, the others as their chunk is solved.
 /// Returns when every report is sent (or the receiver has gone away: then the remaining
 /// chunks are not started).
+///
+/// With a `window` (a stream's), each chunk first reserves the bytes its answers may take
+/// ([`answer_bytes_bound`]) in it, and its reports hold them until they are dropped: a
+/// client that does not take its answers stops the solving of its stream, and the chunks are
+/// sized to hold no more than half the window.
 pub async fn solve_jobs(
     engine: &Engine,
     jobs: Vec<Result<ImpactCase, Problem>>,
     sink: mpsc::UnboundedSender<ItemReport>,
+    window: Option<Window>,
 ) {
     let mut distinct: Vec<Job> = Vec::new();
     let mut position: HashMap<Arc<ImpactCase>, usize> = HashMap::new();
@@ -129,6 +150,7 @@ pub async fn solve_jobs(
                     index,
                     answer: ItemAnswer::Failed(problem),
                     cache: Tier::Miss,
+                    held: None,
                 });
             }
         }
@@ -145,7 +167,7 @@ pub async fn solve_jobs(
             Some((answer, tier)) => {
                 for &index in &job.indices {
                     metrics.cache_hit();
-                    let _ = sink.send(report(index, Ok(answer.clone()), tier));
+                    let _ = sink.send(report(index, Ok(answer.clone()), tier, None));
                 }
             }
             None => misses.push(job),
@@ -155,7 +177,20 @@ pub async fn solve_jobs(
         return;
     }
     let workers = engine.solver_concurrency().min(misses.len()).max(1);
-    let chunk = misses.len().div_ceil(workers * 4).clamp(1, MAX_CHUNK);
+    let most_samples = misses
+        .iter()
+        .map(|job| job.request.output().times_count())
+        .max()
+        .unwrap_or(1);
+    let mut chunk = misses
+        .len()
+        .div_ceil(workers * 4)
+        .clamp(1, MAX_CHUNK)
+        .min((CHUNK_SAMPLES / most_samples.max(1)).max(1));
+    if let Some(window) = &window {
+        let largest = misses.iter().map(Job::bytes).max().unwrap_or(1).max(1);
+        chunk = chunk.min(window.capacity_bytes() / 2 / largest).max(1);
+    }
     let misses = Arc::new(misses);
     let next = Arc::new(AtomicUsize::new(0));
     let mut pool = tokio::task::JoinSet::new();
@@ -166,6 +201,7 @@ pub async fn solve_jobs(
             next.clone(),
             chunk,
             sink.clone(),
+            window.clone(),
         ));
     }
     drop(sink);
@@ -184,22 +220,39 @@ async fn worker(
     next: Arc<AtomicUsize>,
     chunk: usize,
     sink: mpsc::UnboundedSender<ItemReport>,
+    window: Option<Window>,
 ) {
     loop {
         if sink.is_closed() || next.load(Ordering::Relaxed) >= jobs.len() {
             return;
         }
-        let Ok(permit) = engine.solver_permit().await else {
-            tracing::error!("solver pool closed");
-            return;
-        };
         let start = next.fetch_add(chunk, Ordering::Relaxed);
         if start >= jobs.len() {
             return;
         }
         let end = (start + chunk).min(jobs.len());
-        let (chunk_jobs, metrics, chunk_sink) =
-            (jobs.clone(), engine.metrics_handle(), sink.clone());
+        // The window's bytes before the permit: a stream whose client does not read waits
+        // here without holding a solver.
+        let held = match &window {
+            Some(window) => {
+                let bytes = jobs[start..end].iter().map(Job::bytes).sum();
+                tokio::select! {
+                    held = window.reserve(bytes) => Some(Arc::new(held)),
+                    () = sink.closed() => return,
+                }
+            }
+            None => None,
+        };
+        let Ok(permit) = engine.chunk_solver_permit().await else {
+            tracing::error!("solver pool closed");
+            return;
+        };
+        let (chunk_jobs, metrics, chunk_sink, chunk_held) = (
+            jobs.clone(),
+            engine.metrics_handle(),
+            sink.clone(),
+            held.clone(),
+        );
         let solved = tokio::task::spawn_blocking(move || {
             let _permit = permit;
             let mut answers = Vec::with_capacity(end - start);
@@ -207,7 +260,8 @@ async fn worker(
                 let answer = counted(&metrics, || crate::service::impact(&job.request));
                 for &index in &job.indices {
                     metrics.cache_miss();
-                    let _ = chunk_sink.send(report(index, answer.clone(), Tier::Miss));
+                    let report = report(index, answer.clone(), Tier::Miss, chunk_held.clone());
+                    let _ = chunk_sink.send(report);
                 }
                 answers.push(answer.ok());
             }
@@ -228,7 +282,7 @@ async fn worker(
                 for job in &jobs[start..end] {
                     for &index in &job.indices {
                         let failure = Err(InternalError(format!("batch chunk failed: {e}")));
-                        let _ = sink.send(report(index, failure, Tier::Miss));
+                        let _ = sink.send(report(index, failure, Tier::Miss, held.clone()));
                     }
                 }
             }
@@ -236,7 +290,12 @@ async fn worker(
     }
 }
 
-fn report(index: usize, answer: Result<Answer, InternalError>, cache: Tier) -> ItemReport {
+fn report(
+    index: usize,
+    answer: Result<Answer, InternalError>,
+    cache: Tier,
+    held: Option<Arc<Reservation>>,
+) -> ItemReport {
     let answer = match answer {
         Ok(Answer::Solved(solved)) => ItemAnswer::Solved(solved),
         Ok(Answer::Refused(detail)) => ItemAnswer::Failed(Problem::solver_refused(detail.as_ref())),
@@ -249,6 +308,7 @@ fn report(index: usize, answer: Result<Answer, InternalError>, cache: Tier) -> I
         index,
         answer,
         cache,
+        held,
     }
 }
 
@@ -259,7 +319,7 @@ pub async fn solve_in_order(
 ) -> Vec<ItemReport> {
     let count = jobs.len();
     let (sink, mut reports) = mpsc::unbounded_channel();
-    solve_jobs(engine, jobs, sink).await;
+    solve_jobs(engine, jobs, sink, None).await;
     let mut slots: Vec<Option<ItemReport>> = vec![None; count];
     while let Some(report) = reports.recv().await {
         let index = report.index;
@@ -275,6 +335,7 @@ pub async fn solve_in_order(
                     index,
                     answer: ItemAnswer::Failed(Problem::internal()),
                     cache: Tier::Miss,
+                    held: None,
                 }
             })
         })
@@ -350,6 +411,7 @@ mod tests {
             index,
             answer: ItemAnswer::Solved(Arc::new(Solved { response, body })),
             cache: Tier::Miss,
+            held: None,
         }
     }
 
@@ -376,6 +438,7 @@ mod tests {
             index: 3,
             answer: ItemAnswer::Failed(Problem::internal()),
             cache: Tier::Miss,
+            held: None,
         };
         let value: Value = serde_json::from_slice(&failed.to_json()).unwrap();
         assert_eq!(value["index"], 3);

@@ -5,6 +5,8 @@
 //! | file | what it holds |
 //! |---|---|
 //! | [`core`] | the [`Engine`]: contract, cache, metrics, solver permits |
+//! | [`budget`] | the memory budget of answers being built or queued |
+//! | [`spool`] | answer lines kept on disk while a client is not reading |
 //! | [`cache`], [`redis_tier`] | the response cache of `/impact` answers, in memory and in Redis |
 //! | [`permits`] | work under the solver permits, on the blocking pool or inline; panics caught |
 //! | [`jobs`] | many `/impact` computations of one request, in chunks on every free permit |
@@ -17,6 +19,7 @@
 //! it run to the end of its input.
 
 pub mod batch;
+pub mod budget;
 pub mod cache;
 pub mod core;
 pub mod histogram;
@@ -28,6 +31,7 @@ pub mod permits;
 pub mod process;
 pub mod redis_tier;
 pub mod render;
+pub mod spool;
 pub mod streamed;
 pub mod sweep;
 pub mod uncertainty;

@@ -3,21 +3,29 @@
 //!
 //! The lines are taken in groups: as many as have arrived, up to [`GROUP_LINES`]. Each group is
 //! validated on the blocking pool and solved through [`super::jobs::solve_jobs`] (the cache,
-//! every free solver permit), and its answers go to a bounded channel that the response body
-//! drains. At most [`GROUPS_IN_FLIGHT`] groups are out at once, so a client that stops reading
-//! the answers stops the reading of its body too (TCP back-pressure), instead of letting
-//! answers pile up. `head-impact batch` runs the same pipeline on standard input.
+//! every free solver permit), and its answers go to a channel that the response body drains.
+//! At most [`GROUPS_IN_FLIGHT`] groups are out at once, and every answer line holds the bytes
+//! it may take in the stream's window ([`STREAM_WINDOW_BYTES`], inside the server's
+//! `server.answer_memory_bytes`) until it is written out: a client that stops reading the
+//! answers stops the solving, then the reading of its body (TCP back-pressure), instead of
+//! letting answers pile up. (The HTTP service puts a spool between the lines and the client,
+//! [`super::spool`], so that a client that reads only once it has sent its whole body is
+//! served.) A stream that makes no progress for its idle timeout (no byte of the body read,
+//! no answer line taken) ends with a last line saying so. `head-impact batch` runs the same
+//! pipeline on standard input, with no timeouts.
 
-use super::core::{deadline_after, within, Deadline, Engine};
+use super::budget::{Reservation, Window};
+use super::core::{deadline_after, Deadline, Engine};
 use super::jobs::solve_jobs;
 use crate::contract::many::BatchItemFailed;
 use crate::contract::Problem;
 use crate::service::ndjson::{line_items, stream_cut, Line, LineSplitter, StreamCut};
 use bytes::Bytes;
 use futures_util::{FutureExt, Stream, StreamExt};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Arc;
-use std::time::Duration;
+use std::future::Future;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 use tokio::sync::{mpsc, Notify, Semaphore};
 
 /// Most lines of one group.
@@ -26,8 +34,140 @@ pub const GROUP_LINES: usize = 256;
 pub const GROUPS_IN_FLIGHT: usize = 3;
 /// How long the last line of a stream cut short may wait for the client to take it.
 const LAST_LINE_GRACE: Duration = Duration::from_secs(5);
-/// Answer lines waiting for the client.
+/// Answer lines waiting for the client (their bytes are bounded by the window).
 pub const ANSWERS_QUEUED: usize = 256;
+/// Most bytes of answer lines one stream holds in memory, solved or being solved: 8 MiB is
+/// about 290 lines of 256 samples, or two of 65,536.
+pub const STREAM_WINDOW_BYTES: usize = 8 * 1024 * 1024;
+
+/// One answer line (`BatchItem` JSON and `\n`) and the bytes it holds in its stream's window.
+#[derive(Debug)]
+pub struct AnswerLine {
+    /// The line.
+    pub bytes: Vec<u8>,
+    /// Given back when the line has been written out (to the client or the spool).
+    pub held: Option<Arc<Reservation>>,
+}
+
+impl AnswerLine {
+    /// A line that holds nothing.
+    pub fn unheld(bytes: Vec<u8>) -> Self {
+        Self { bytes, held: None }
+    }
+}
+
+/// When a stream last made progress: a byte of its body read, or an answer line taken.
+#[derive(Debug)]
+pub struct Progress {
+    opened: Instant,
+    last_nanos: AtomicU64,
+}
+
+impl Progress {
+    /// Progress made now.
+    pub fn new() -> Arc<Self> {
+        Arc::new(Self {
+            opened: Instant::now(),
+            last_nanos: AtomicU64::new(0),
+        })
+    }
+
+    /// Notes progress now.
+    pub fn touch(&self) {
+        let nanos = u64::try_from(self.opened.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        self.last_nanos.store(nanos, Ordering::Relaxed);
+    }
+
+    /// When progress was last made.
+    pub fn last(&self) -> Instant {
+        self.opened + Duration::from_nanos(self.last_nanos.load(Ordering::Relaxed))
+    }
+}
+
+/// What ends a stream early: its timeout from the start, and its idle timeout (no progress).
+#[derive(Debug, Clone)]
+pub struct StreamBounds {
+    /// `server.stream_timeout_ms` (`None`: none).
+    pub timeout: Option<Duration>,
+    /// `server.stream_idle_timeout_ms` (`None`: none).
+    pub idle: Option<Duration>,
+    /// The progress the idle timeout watches, touched by whoever takes the answer lines.
+    pub progress: Arc<Progress>,
+}
+
+impl StreamBounds {
+    /// The bounds from now on.
+    pub fn start(&self) -> Watch {
+        Watch {
+            deadline: deadline_after(self.timeout),
+            limit_ms: self.timeout.map_or(u64::MAX, millis),
+            idle: self.idle,
+            progress: self.progress.clone(),
+        }
+    }
+
+    /// No bounds (the command line).
+    pub fn none() -> Self {
+        Self {
+            timeout: None,
+            idle: None,
+            progress: Progress::new(),
+        }
+    }
+}
+
+/// The bounds of a running stream: the deadline fixed at its start.
+#[derive(Debug, Clone)]
+pub struct Watch {
+    deadline: Deadline,
+    limit_ms: u64,
+    idle: Option<Duration>,
+    progress: Arc<Progress>,
+}
+
+fn millis(d: Duration) -> u64 {
+    u64::try_from(d.as_millis()).unwrap_or(u64::MAX)
+}
+
+impl Watch {
+    /// `future`'s output, or why the stream ends first: its deadline, or no progress for the
+    /// idle timeout (progress made while waiting moves that deadline on).
+    ///
+    /// # Errors
+    /// The deadline passed, or the stream made no progress for its idle timeout.
+    pub async fn wait<F: Future>(&self, future: F) -> Result<F::Output, StreamCut> {
+        tokio::pin!(future);
+        loop {
+            let idle_at = self
+                .idle
+                .map(|idle| tokio::time::Instant::from_std(self.progress.last() + idle));
+            let wake = match (self.deadline, idle_at) {
+                (Some(a), Some(b)) => Some(a.min(b)),
+                (a, b) => a.or(b),
+            };
+            let Some(wake) = wake else {
+                return Ok(future.await);
+            };
+            tokio::select! {
+                out = &mut future => return Ok(out),
+                () = tokio::time::sleep_until(wake) => {}
+            }
+            let now = tokio::time::Instant::now();
+            if self.deadline.is_some_and(|at| at <= now) {
+                return Err(StreamCut::Timeout {
+                    limit_ms: self.limit_ms,
+                });
+            }
+            if let Some(idle) = self.idle {
+                if tokio::time::Instant::from_std(self.progress.last() + idle) <= now {
+                    return Err(StreamCut::Idle {
+                        limit_ms: millis(idle),
+                    });
+                }
+            }
+        }
+    }
+}
 
 /// How a stream ended.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -39,26 +179,24 @@ pub struct StreamEnd {
 }
 
 /// Reads request lines from `chunks` (each line at most `line_limit` bytes) and sends one
-/// answer line (`BatchItem` JSON and `\n`) per request line to `answers`, in order of
-/// completion. Stops reading at `timeout` after the start (`None`: at the end of the input)
-/// or when `answers` is closed; a stream cut short ends with a line naming the first index
-/// not answered.
+/// [`AnswerLine`] per request line to `answers`, in order of completion. Stops reading at
+/// the bounds' timeout after the start or after their idle timeout without progress (`None`:
+/// at the end of the input) or when `answers` is closed; a stream cut short ends with a line
+/// naming the first index not answered.
 pub async fn solve_stream<S, E>(
     engine: Engine,
     chunks: S,
     line_limit: usize,
-    timeout: Option<Duration>,
-    answers: mpsc::Sender<Vec<u8>>,
+    bounds: StreamBounds,
+    answers: mpsc::Sender<AnswerLine>,
 ) -> StreamEnd
 where
     S: Stream<Item = Result<Bytes, E>> + Unpin,
     E: std::fmt::Display,
 {
-    let deadline = deadline_after(timeout);
-    let limit_ms = timeout.map_or(u64::MAX, |t| {
-        u64::try_from(t.as_millis()).unwrap_or(u64::MAX)
-    });
+    let watch = bounds.start();
     let mut chunks = chunks;
+    let window = engine.answer_memory().window(STREAM_WINDOW_BYTES);
     let mut out = Dispatcher {
         engine,
         groups: Arc::new(Semaphore::new(GROUPS_IN_FLIGHT)),
@@ -67,19 +205,21 @@ where
         answered: Arc::new(AtomicUsize::new(0)),
         first_index: 0,
         line_limit,
-        deadline,
+        watch: watch.clone(),
+        window,
+        cut: Arc::new(Mutex::new(None)),
     };
     let mut splitter = LineSplitter::new(line_limit);
     let mut group: Vec<Line> = Vec::new();
     let mut cut = None;
     let mut ended = false;
-    while !ended && !out.answers.is_closed() {
+    while !ended && !out.answers.is_closed() && !out.is_cut() {
         // Wait for input only with nothing to solve; otherwise take what has already come.
         let next = if group.is_empty() {
-            match within(deadline, chunks.next()).await {
-                Some(next) => next,
-                None => {
-                    cut = Some(StreamCut::Timeout { limit_ms });
+            match watch.wait(chunks.next()).await {
+                Ok(next) => next,
+                Err(why) => {
+                    cut = Some(why);
                     break;
                 }
             }
@@ -89,15 +229,19 @@ where
             // until one of them is done, so groups stay large while the solver is busy.
             let busy = out.groups.available_permits() < GROUPS_IN_FLIGHT;
             let ready = match chunks.next().now_or_never() {
-                Some(next) => Some(next),
+                Some(next) => Some(Ok(next)),
                 None if busy => tokio::select! {
-                    next = within(deadline, chunks.next()) => next,
+                    next = watch.wait(chunks.next()) => Some(next),
                     () = out.group_done.notified() => None,
                 },
                 None => None,
             };
             match ready {
-                Some(next) => next,
+                Some(Ok(next)) => next,
+                Some(Err(why)) => {
+                    cut = Some(why);
+                    break;
+                }
                 None => {
                     out.send(&mut group).await;
                     continue;
@@ -105,7 +249,10 @@ where
             }
         };
         match next {
-            Some(Ok(bytes)) => splitter.push(&bytes, &mut group),
+            Some(Ok(bytes)) => {
+                watch.progress.touch();
+                splitter.push(&bytes, &mut group);
+            }
             Some(Err(e)) => {
                 cut = Some(StreamCut::Unreadable(e.to_string()));
                 break;
@@ -122,9 +269,14 @@ where
     // Every group out has answered once all the permits are back.
     let _all = out.groups.acquire_many(GROUPS_IN_FLIGHT as u32).await;
     let first_unread = out.first_index;
-    let unanswered = out.answered.load(Ordering::Relaxed) < first_unread;
-    if cut.is_none() && unanswered && !out.answers.is_closed() {
-        cut = Some(StreamCut::Timeout { limit_ms });
+    let answered = out.answered.load(Ordering::Relaxed);
+    if cut.is_none() {
+        cut = out.cut.lock().ok().and_then(|mut c| c.take());
+    }
+    if cut.is_none() && answered < first_unread && !out.answers.is_closed() {
+        cut = Some(StreamCut::Timeout {
+            limit_ms: watch.limit_ms,
+        });
     }
     if let Some(why) = &cut {
         let last = BatchItemFailed {
@@ -133,7 +285,8 @@ where
         };
         let mut line = serde_json::to_vec(&last).unwrap_or_default();
         line.push(b'\n');
-        let _ = tokio::time::timeout(LAST_LINE_GRACE, out.answers.send(line)).await;
+        let _ =
+            tokio::time::timeout(LAST_LINE_GRACE, out.answers.send(AnswerLine::unheld(line))).await;
     }
     StreamEnd {
         lines: first_unread,
@@ -148,16 +301,24 @@ struct Dispatcher {
     groups: Arc<Semaphore>,
     /// Notified as each group is done.
     group_done: Arc<Notify>,
-    answers: mpsc::Sender<Vec<u8>>,
-    /// Answer lines the client has taken.
+    answers: mpsc::Sender<AnswerLine>,
+    /// Answer lines handed to the client.
     answered: Arc<AtomicUsize>,
     /// Index of the next line to be sent off.
     first_index: usize,
     line_limit: usize,
-    deadline: Deadline,
+    watch: Watch,
+    /// The bytes the stream's answer lines hold.
+    window: Window,
+    /// Why a group stopped sending answers (the client took none for the idle timeout, ...).
+    cut: Arc<Mutex<Option<StreamCut>>>,
 }
 
 impl Dispatcher {
+    fn is_cut(&self) -> bool {
+        self.cut.lock().map_or(true, |c| c.is_some())
+    }
+
     /// Sends the first [`GROUP_LINES`] lines of `group` off to be solved, once a group slot is
     /// free (waiting for one is the back-pressure).
     async fn send(&mut self, group: &mut Vec<Line>) {
@@ -170,7 +331,8 @@ impl Dispatcher {
         };
         let (engine, answers) = (self.engine.clone(), self.answers.clone());
         let (answered, group_done) = (self.answered.clone(), self.group_done.clone());
-        let (line_limit, deadline) = (self.line_limit, self.deadline);
+        let (line_limit, watch) = (self.line_limit, self.watch.clone());
+        let (window, cut) = (self.window.clone(), self.cut.clone());
         tokio::spawn(async move {
             let parser = engine.clone();
             let jobs = match tokio::task::spawn_blocking(move || {
@@ -186,13 +348,26 @@ impl Dispatcher {
             };
             let (sink, mut reports) = mpsc::unbounded_channel();
             let solver = engine.clone();
-            let solving = tokio::spawn(async move { solve_jobs(&solver, jobs, sink).await });
+            let solving =
+                tokio::spawn(async move { solve_jobs(&solver, jobs, sink, Some(window)).await });
             while let Some(mut report) = reports.recv().await {
                 report.index += offset;
-                let line = report.to_line();
-                // A client that stops reading is given until the deadline, no longer.
-                if !matches!(within(deadline, answers.send(line)).await, Some(Ok(()))) {
-                    break;
+                let line = AnswerLine {
+                    bytes: report.to_line(),
+                    held: report.held.take(),
+                };
+                drop(report);
+                // A client that stops reading is given until the deadline or the idle
+                // timeout, no longer.
+                match watch.wait(answers.send(line)).await {
+                    Ok(Ok(())) => {}
+                    Ok(Err(_)) => break,
+                    Err(why) => {
+                        if let Ok(mut cut) = cut.lock() {
+                            cut.get_or_insert(why);
+                        }
+                        break;
+                    }
                 }
                 answered.fetch_add(1, Ordering::Relaxed);
             }

@@ -1,6 +1,7 @@
 //! A sweep: one scenario solved for many values of one of its fields, every point through
 //! the response cache ([`super::jobs`]), answered as JSON or as one plot of every history.
 
+use super::budget::HeldAnswer;
 use super::cache::Tier;
 use super::core::Engine;
 use super::jobs::{all_hits, solve_in_order, ItemAnswer};
@@ -9,18 +10,23 @@ use super::render::{sweep_svg, Encoding};
 use crate::contract::sweep::SweepRequest;
 use crate::contract::Problem;
 use crate::contract::Request;
+use crate::domain::OutputSpec;
 use bytes::Bytes;
 
 /// The answer of the sweep request `body` in `encoding` (JSON, or the SVG plot; CSV is
-/// answered as JSON) and the cache tier of its points ([`all_hits`]).
+/// answered as JSON) and the cache tier of its points ([`all_hits`]). Every point's answer is
+/// held until the sweep's is made, so the sweep is weighed as a batch of its points is
+/// ([`super::batch::whole`]): at most `limits.max_answer_bytes`, twice that reserved in the
+/// answer memory budget.
 ///
 /// # Errors
-/// The problem of the whole request.
+/// The problem of the whole request; 422 naming the number of points (`values` or
+/// `range.points`) and the base's output when the answer would be too large.
 pub async fn answer(
     engine: &Engine,
     body: Bytes,
     encoding: Encoding,
-) -> Result<(Bytes, Tier), Problem> {
+) -> Result<(HeldAnswer, Tier), Problem> {
     let parser = engine.clone();
     let sweep = parse_off_the_workers(body, move |b| {
         SweepRequest::from_json_slice(b, &parser.contract().validator).map_err(Problem::from)
@@ -30,6 +36,25 @@ pub async fn answer(
     let svg = encoding == Encoding::Svg;
     let history = sweep.history() || svg;
     let parameter = sweep.parameter().to_owned();
+    let cases = || {
+        sweep
+            .points()
+            .iter()
+            .filter_map(|p| p.request.as_ref().ok())
+    };
+    let output_field = match cases().next().map(|case| case.output()) {
+        Some(OutputSpec::Times(_)) => "base.output.times",
+        _ => "base.output.samples",
+    };
+    let bytes = engine
+        .contract()
+        .limits
+        .whole_answer(cases(), &[sweep.count_field(), output_field])
+        .map_err(Problem::invalid)?;
+    let held = engine
+        .answer_memory()
+        .reserve(bytes.saturating_mul(2))
+        .await;
     let unit = engine.unit_of(&parameter).to_owned();
     let (values, jobs): (Vec<f64>, Vec<_>) = sweep
         .into_points()
@@ -57,5 +82,5 @@ pub async fn answer(
         tracing::error!(error = %e, "sweep assembly task failed");
         Problem::internal()
     })??;
-    Ok((body, tier))
+    Ok((HeldAnswer { body, held }, tier))
 }

@@ -59,7 +59,7 @@ pub async fn answer(
             tier.add(&report);
         }
     };
-    tokio::join!(solve_jobs(engine, jobs, sink), collect);
+    tokio::join!(solve_jobs(engine, jobs, sink, None), collect);
     let hit = tier.tier();
     let body = tokio::task::spawn_blocking(move || {
         let levels = levels.unwrap_or_default();

@@ -123,6 +123,14 @@ pub fn stream_cut(first_unread: usize, why: StreamCut) -> Problem {
                 "the stream did not end within {limit_ms} ms (server.stream_timeout_ms); lines from index {first_unread} on were not answered"
             ),
         ),
+        StreamCut::Idle { limit_ms } => Problem::new(
+            408,
+            ProblemKind::Timeout,
+            "The stream made no progress",
+            format!(
+                "no byte of the body arrived and no answer line was taken for {limit_ms} ms (server.stream_idle_timeout_ms); lines from index {first_unread} on were not answered"
+            ),
+        ),
         StreamCut::Unreadable(error) => Problem::unreadable_body(format!(
             "{error}; lines from index {first_unread} on were not answered"
         )),
@@ -134,6 +142,12 @@ pub fn stream_cut(first_unread: usize, why: StreamCut) -> Problem {
 pub enum StreamCut {
     /// `server.stream_timeout_ms` passed.
     Timeout {
+        /// The limit (ms).
+        limit_ms: u64,
+    },
+    /// `server.stream_idle_timeout_ms` passed with no byte of the body read and no answer line
+    /// taken.
+    Idle {
         /// The limit (ms).
         limit_ms: u64,
     },

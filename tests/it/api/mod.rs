@@ -1,6 +1,7 @@
 //! The service over HTTP: the real server on 127.0.0.1:0, real HTTP via reqwest, and the
 //! binary's command line.
 
+mod answer_limits;
 mod batch;
 mod batch_cli;
 mod cache;
