@@ -16,6 +16,8 @@ Needs `requests`, `httpx` and `h2` (scripts/attack-test.sh installs them in a ve
 
 import http.client
 import json
+import multiprocessing
+import queue
 import os
 import socket
 import statistics
@@ -66,32 +68,11 @@ def free_port():
         return s.getsockname()[1]
 
 
-class Server:
-    def __init__(self, env):
-        self.port = free_port()
-        full = dict(os.environ, **BASE_ENV, **env,
-                    HEAD_IMPACT_SERVER__BIND=f"127.0.0.1:{self.port}")
-        self.proc = subprocess.Popen([BIN, "serve"], env=full, stdout=subprocess.DEVNULL,
-                                     stderr=subprocess.DEVNULL)
-        deadline = time.time() + 10
-        while True:
-            try:
-                self.get("/health", timeout=1)
-                break
-            except OSError:
-                if time.time() > deadline:
-                    raise
-                time.sleep(0.05)
+class Client:
+    """Requests to the server on `port`, each on a new connection."""
 
-    def cpu(self):
-        fields = open(f"/proc/{self.proc.pid}/stat").read().rsplit(")", 1)[1].split()
-        return (int(fields[11]) + int(fields[12])) / CLK_TCK
-
-    def status(self, key):
-        for line in open(f"/proc/{self.proc.pid}/status"):
-            if line.startswith(key + ":"):
-                return int(line.split()[1]) * 1024
-        raise KeyError(key)
+    def __init__(self, port):
+        self.port = port
 
     def get(self, path, timeout=10, headers=None):
         c = http.client.HTTPConnection("127.0.0.1", self.port, timeout=timeout)
@@ -120,6 +101,36 @@ class Server:
                 return float(line.split()[1])
         return None
 
+
+class Server(Client):
+    """The binary, serving on a free port with BASE_ENV and `env`."""
+
+    def __init__(self, env):
+        super().__init__(free_port())
+        full = dict(os.environ, **BASE_ENV, **env,
+                    HEAD_IMPACT_SERVER__BIND=f"127.0.0.1:{self.port}")
+        self.proc = subprocess.Popen([BIN, "serve"], env=full, stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.DEVNULL)
+        deadline = time.time() + 10
+        while True:
+            try:
+                self.get("/health", timeout=1)
+                break
+            except OSError:
+                if time.time() > deadline:
+                    raise
+                time.sleep(0.05)
+
+    def cpu(self):
+        fields = open(f"/proc/{self.proc.pid}/stat").read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / CLK_TCK
+
+    def status(self, key):
+        for line in open(f"/proc/{self.proc.pid}/status"):
+            if line.startswith(key + ":"):
+                return int(line.split()[1]) * 1024
+        raise KeyError(key)
+
     def stop(self):
         self.proc.terminate()
         try:
@@ -128,48 +139,65 @@ class Server:
             self.proc.kill()
 
 
-class Prober(threading.Thread):
-    """GET /health and a small uncached POST /impact every 0.25 s, each on a new connection."""
+def probe_loop(port, running, done, results):
+    """GET /health and a small uncached POST /impact every 0.25 s, each on a new connection,
+    in a process of its own (the attacking clients' parsing would hold this one's GIL)."""
+    server = Client(port)
+    n = 0
+    while not done.is_set():
+        if not running.is_set():
+            time.sleep(0.01)
+            continue
+        n += 1
+        for kind, call in (
+            ("health", lambda: server.get("/health", timeout=10)),
+            ("impact", lambda: server.post("/impact", scenario(1 + n * 1e-7), timeout=10)),
+        ):
+            start = time.perf_counter()
+            failure = None
+            try:
+                status, _, _ = call()
+                if status != 200:
+                    failure = f"{kind} {status}"
+            except OSError as e:
+                failure = f"{kind} {type(e).__name__}"
+            results.put((kind, time.perf_counter() - start, failure))
+        time.sleep(0.25)
+
+
+class Prober:
+    """The probing process and what it measured."""
 
     def __init__(self, server):
-        super().__init__(daemon=True)
-        self.server = server
-        self.health, self.impact, self.failures = [], [], []
-        self.running = threading.Event()
+        self.running, self.done = multiprocessing.Event(), multiprocessing.Event()
+        self.results = multiprocessing.Queue()
         self.running.set()
-        self.done = False
-        self.n = 0
+        self.process = multiprocessing.Process(
+            target=probe_loop, args=(server.port, self.running, self.done, self.results),
+            daemon=True)
+        self.health, self.impact, self.failures = [], [], []
 
-    def run(self):
-        while not self.done:
-            if not self.running.is_set():
-                time.sleep(0.01)
-                continue
-            self.n += 1
-            for kind, call in (
-                ("health", lambda: self.server.get("/health", timeout=10)),
-                ("impact", lambda: self.server.post(
-                    "/impact", scenario(1 + self.n * 1e-7), timeout=10)),
-            ):
-                start = time.perf_counter()
-                try:
-                    status, _, _ = call()
-                    took = time.perf_counter() - start
-                    if status != 200:
-                        self.failures.append(f"{kind} {status}")
-                except OSError as e:
-                    took = time.perf_counter() - start
-                    self.failures.append(f"{kind} {type(e).__name__}")
-                (self.health if kind == "health" else self.impact).append(took)
-            time.sleep(0.25)
+    def start(self):
+        self.process.start()
 
     def pause(self):
         self.running.clear()
         time.sleep(0.3)  # a probe in progress ends
 
     def stop(self):
-        self.done = True
-        self.join(15)
+        self.done.set()
+        deadline = time.time() + 15
+        while time.time() < deadline:
+            try:
+                kind, took, failure = self.results.get(timeout=0.5)
+            except queue.Empty:
+                if not self.process.is_alive():
+                    break
+                continue
+            (self.health if kind == "health" else self.impact).append(took)
+            if failure:
+                self.failures.append(failure)
+        self.process.join(5)
 
 
 def p99(values):
