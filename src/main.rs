@@ -74,7 +74,10 @@ fn main() -> ExitCode {
             Err(code) => code,
         },
         Command::Serve => match settings(cli.config.as_deref()) {
-            Ok(s) => serve(&s),
+            Ok(s) => {
+                cli::allocator::with_fixed_mmap_threshold();
+                serve(&s)
+            }
             Err(code) => code,
         },
         Command::Solve { file } => match settings(cli.config.as_deref()) {
@@ -82,7 +85,10 @@ fn main() -> ExitCode {
             Err(code) => code,
         },
         Command::Batch { file } => match settings(cli.config.as_deref()) {
-            Ok(s) => cli::batch::run(&s, &file),
+            Ok(s) => {
+                cli::allocator::with_fixed_mmap_threshold();
+                cli::batch::run(&s, &file)
+            }
             Err(code) => code,
         },
         Command::Fit { file, csv } => match settings(cli.config.as_deref()) {

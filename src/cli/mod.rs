@@ -1,6 +1,7 @@
 //! Subcommands of the binary that are more than a few lines, and what they share (the binary
 //! only: the library knows nothing of them).
 
+pub mod allocator;
 pub mod batch;
 pub mod fit;
 

@@ -1,6 +1,7 @@
-//! Issue 30 rows 2, 3, 4, 6 and 9: an answer's size is bounded before it is computed, a
-//! stream that makes no progress ends and frees its slot, and a client that sends its whole
-//! body before it reads is answered every line (real sockets, the real server).
+//! Issue 30 rows 2, 3, 4, 6 and 9, and the memory after a storm: an answer's size is bounded
+//! before it is computed, a stream that makes no progress ends and frees its slot, a client
+//! that sends its whole body before it reads is answered every line (real sockets, the real
+//! server), and the server runs with the allocator setting that gives memory back.
 
 use crate::common::{cases, read_response, spawn_app_with, validator};
 use head_impact::contract::answer::answer_bytes_bound;
@@ -201,4 +202,22 @@ async fn a_client_that_sends_everything_before_reading_gets_every_line() {
     let text = String::from_utf8_lossy(&answer);
     let results = text.matches("\"result\"").count();
     assert_eq!(results, lines, "every line answered");
+}
+
+/// The server process runs with glibc's mmap threshold fixed (`src/cli/allocator.rs`): it
+/// re-executes itself with the tunable, under the same process id.
+#[test]
+fn the_server_runs_with_a_fixed_mmap_threshold() {
+    let (mut server, _) = crate::common::start_binary_with(&[]);
+    let environ = std::fs::read(format!("/proc/{}/environ", server.id())).unwrap();
+    server.kill().unwrap();
+    server.wait().unwrap();
+    let tunables = environ
+        .split(|&b| b == 0)
+        .find_map(|v| v.strip_prefix(b"GLIBC_TUNABLES="))
+        .map(|v| String::from_utf8_lossy(v).into_owned());
+    assert_eq!(
+        tunables.as_deref(),
+        Some("glibc.malloc.mmap_threshold=131072")
+    );
 }
