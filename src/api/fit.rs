@@ -5,12 +5,21 @@ use super::documented::PostErrors;
 use super::extract::JsonBody;
 use super::negotiate::JSON;
 use super::represent::answer_or_problem;
-use super::state::AppState;
+use super::state::{AppState, Started};
 use crate::contract::fit::{FitRequest, FitResponse};
 use crate::contract::Problem;
 use crate::engine::permits::on_solver_pool;
+use crate::service::cancel::Cancel;
 use axum::extract::State;
 use axum::response::Response;
+use axum::Extension;
+use std::time::Instant;
+
+/// The share of `server.request_timeout_ms`, from the request's arrival, after which a fit's
+/// search (and its profile intervals) stops and answers its best point: the rest is left for
+/// the fitted answer, its serialization and its sending, so that a slow fit answers 200
+/// rather than 408.
+const TIME_SHARE: f64 = 0.8;
 
 /// Fits contact fields of a scenario to a measured force pulse.
 #[utoipa::path(
@@ -29,15 +38,22 @@ use axum::response::Response;
         PostErrors,
     )
 )]
-pub async fn fit(State(state): State<AppState>, body: Result<JsonBody, Problem>) -> Response {
+pub async fn fit(
+    State(state): State<AppState>,
+    started: Option<Extension<Started>>,
+    body: Result<JsonBody, Problem>,
+) -> Response {
     let contract = &state.contract();
+    let started = started.map_or_else(Instant::now, |Extension(Started(at))| at);
+    let deadline = started + state.request_timeout().mul_f64(TIME_SHARE);
     let answered = match body.and_then(|JsonBody(bytes)| {
         FitRequest::from_json_slice(&bytes, &contract.validator, contract.limits.max_times)
             .map_err(Problem::from)
     }) {
         Ok(case) => {
-            on_solver_pool(state.engine(), "fit", move || {
-                crate::service::fit::fit(&case).map_err(Problem::from)
+            let cancel = Cancel::new().with_deadline(deadline);
+            on_solver_pool(state.engine(), "fit", cancel, move |cancel| {
+                crate::service::fit::fit(&case, cancel).map_err(Problem::from)
             })
             .await
         }

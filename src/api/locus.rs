@@ -9,6 +9,7 @@ use crate::contract::locus::{LocusRequest, LocusResponse};
 use crate::contract::Problem;
 use crate::contract::Request;
 use crate::engine::permits::encoded_on_solver_pool;
+use crate::service::cancel::Cancel;
 use axum::extract::State;
 use axum::http::HeaderMap;
 use axum::response::{IntoResponse, Response};
@@ -92,9 +93,9 @@ async fn answer(
 ) -> Result<Bytes, Problem> {
     let JsonBody(bytes) = body?;
     let request = LocusRequest::from_json_slice(&bytes, &state.contract().validator)?;
-    encoded_on_solver_pool(state.engine(), "root-locus", move || {
+    encoded_on_solver_pool(state.engine(), "root-locus", Cancel::new(), move |cancel| {
         let locus: LocusResponse =
-            crate::service::locus::root_locus(&request).map_err(Problem::from)?;
+            crate::service::locus::root_locus(&request, cancel).map_err(Problem::from)?;
         if media == SVG {
             return crate::engine::render::locus_svg(&locus);
         }

@@ -8,6 +8,7 @@ use super::state::AppState;
 use crate::contract::roots::RootsResponse;
 use crate::contract::{Problem, Request, ScenarioRequest};
 use crate::engine::permits::on_solver_pool;
+use crate::service::cancel::Cancel;
 use axum::extract::State;
 use axum::response::Response;
 
@@ -31,7 +32,7 @@ use axum::response::Response;
 pub async fn roots(State(state): State<AppState>, body: Result<JsonBody, Problem>) -> Response {
     let answered = match body.and_then(|JsonBody(bytes)| parse(&bytes, &state)) {
         Ok(scenario) => {
-            on_solver_pool(state.engine(), "roots", move || {
+            on_solver_pool(state.engine(), "roots", Cancel::new(), move |_| {
                 crate::service::roots::roots(&scenario).map_err(Problem::from)
             })
             .await

@@ -5,7 +5,7 @@ use super::cache_status::{with_cache_status, CACHE_STATUS};
 use super::negotiate::NDJSON;
 use super::problem::{for_status, PROBLEM_JSON};
 use super::routes::{operations, paths_of, Guard};
-use super::state::{AppState, InFlight};
+use super::state::{AppState, InFlight, Started};
 use super::{openapi, operations};
 use crate::contract::Problem;
 use crate::engine::permits::panic_message;
@@ -165,6 +165,7 @@ async fn guard(state: &AppState, request: Request, next: Next, cache_status: boo
     let permit = InFlight::new(permit);
     let mut request = request;
     request.extensions_mut().insert(permit.clone());
+    request.extensions_mut().insert(Started(Instant::now()));
     let limit = state.inner.request_timeout;
     match tokio::time::timeout(limit, next.run(request)).await {
         Ok(response) => response,

@@ -10,6 +10,7 @@ use crate::contract::severity::SeverityRequest;
 use crate::contract::Problem;
 use crate::contract::Request;
 use crate::engine::permits::on_solver_pool;
+use crate::service::cancel::Cancel;
 use axum::extract::State;
 use axum::response::Response;
 
@@ -39,7 +40,7 @@ pub async fn severity(State(state): State<AppState>, body: Result<JsonBody, Prob
     let evaluated = match body {
         Ok(JsonBody(bytes)) => {
             let parser = state.clone();
-            on_solver_pool(state.engine(), "severity", move || {
+            on_solver_pool(state.engine(), "severity", Cancel::new(), move |_| {
                 let request =
                     SeverityRequest::from_json_slice(&bytes, &parser.contract().validator)?;
                 crate::service::severity::severity(&request)

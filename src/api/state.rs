@@ -29,6 +29,10 @@ impl InFlight {
     }
 }
 
+/// When the guard took the request, in its extensions: the request timeout runs from here.
+#[derive(Debug, Clone, Copy)]
+pub struct Started(pub std::time::Instant);
+
 /// Everything the handlers share.
 #[derive(Clone)]
 pub struct AppState {
@@ -91,6 +95,11 @@ impl AppState {
     /// Most bytes of a request body (`server.body_limit_bytes`).
     pub fn body_limit(&self) -> usize {
         self.inner.body_limit
+    }
+
+    /// Bound of one request (`server.request_timeout_ms`): past it the guard answers 408.
+    pub fn request_timeout(&self) -> Duration {
+        self.inner.request_timeout
     }
 
     /// Bound of a batch streamed in (`server.stream_timeout_ms`).

@@ -18,6 +18,7 @@ use super::core::Engine;
 use super::permits::counted;
 use crate::contract::{Problem, ProblemKind};
 use crate::domain::ImpactCase;
+use crate::service::cancel::Cancel;
 use std::collections::HashMap;
 use std::io::Write as _;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -158,6 +159,10 @@ pub async fn solve_jobs(
     let chunk = misses.len().div_ceil(workers * 4).clamp(1, MAX_CHUNK);
     let misses = Arc::new(misses);
     let next = Arc::new(AtomicUsize::new(0));
+    // Dropping this future (the request timed out, the client went away) aborts the workers
+    // and cancels the chunks they are solving: each stops before its next item.
+    let cancel = Cancel::new();
+    let _cancel_on_drop = cancel.on_drop();
     let mut pool = tokio::task::JoinSet::new();
     for _ in 0..workers {
         pool.spawn(worker(
@@ -166,6 +171,7 @@ pub async fn solve_jobs(
             next.clone(),
             chunk,
             sink.clone(),
+            cancel.clone(),
         ));
     }
     drop(sink);
@@ -177,16 +183,19 @@ pub async fn solve_jobs(
 }
 
 /// Takes chunks of `jobs` until none is left: each chunk is solved on the blocking pool under
-/// one solver permit, its reports sent as each item is done, its answers cached.
+/// one solver permit, its reports sent as each item is done, its answers cached. A chunk stops
+/// before its next item once `cancel` is cancelled or nobody takes the reports any more; the
+/// items it has not solved are neither reported nor cached.
 async fn worker(
     engine: Engine,
     jobs: Arc<Vec<Job>>,
     next: Arc<AtomicUsize>,
     chunk: usize,
     sink: mpsc::UnboundedSender<ItemReport>,
+    cancel: Cancel,
 ) {
     loop {
-        if sink.is_closed() || next.load(Ordering::Relaxed) >= jobs.len() {
+        if cancel.is_cancelled() || sink.is_closed() || next.load(Ordering::Relaxed) >= jobs.len() {
             return;
         }
         let Ok(permit) = engine.solver_permit().await else {
@@ -198,12 +207,19 @@ async fn worker(
             return;
         }
         let end = (start + chunk).min(jobs.len());
-        let (chunk_jobs, metrics, chunk_sink) =
-            (jobs.clone(), engine.metrics_handle(), sink.clone());
+        let (chunk_jobs, metrics, chunk_sink, cancel) = (
+            jobs.clone(),
+            engine.metrics_handle(),
+            sink.clone(),
+            cancel.clone(),
+        );
         let solved = tokio::task::spawn_blocking(move || {
             let _permit = permit;
             let mut answers = Vec::with_capacity(end - start);
             for job in &chunk_jobs[start..end] {
+                if cancel.is_cancelled() || chunk_sink.is_closed() {
+                    break;
+                }
                 let answer = counted(&metrics, || crate::service::impact(&job.request));
                 for &index in &job.indices {
                     metrics.cache_miss();

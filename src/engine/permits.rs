@@ -1,12 +1,14 @@
 //! Work on the blocking pool under the solver concurrency limit (`solver.max_concurrent`):
-//! the permit moves into the blocking task, so it is held for as long as the work really runs,
-//! even if the request that started it has gone away.
+//! the permit moves into the blocking task, so it is held for as long as the work really runs.
+//! Long work is handed a [`Cancel`] that is cancelled when the request that started it has
+//! gone away, and stops at its next check: its permit comes back then.
 
 use super::cache::{Answer, InternalError, Solved};
 use super::core::Engine;
 use super::metrics::Metrics;
 use crate::contract::answer::ImpactResponse;
 use crate::contract::Problem;
+use crate::service::cancel::Cancel;
 use crate::solver::SolveError;
 use bytes::Bytes;
 use std::sync::Arc;
@@ -93,6 +95,8 @@ async fn solver_permit(
 /// The answer cannot be serialized (a bug).
 pub fn answer_of(result: Result<ImpactResponse, SolveError>) -> Result<Answer, InternalError> {
     match result {
+        // Not a refusal of these parameters: nothing to cache.
+        Err(SolveError::Cancelled) => Err(InternalError("the solve was cancelled".to_owned())),
         Ok(response) => response
             .to_json()
             .map(|body| {
@@ -116,18 +120,21 @@ pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> &str {
 }
 
 /// Runs `work` on the blocking pool under the solver concurrency limit and serializes its
-/// answer as JSON; `what` names the work in the logs.
+/// answer as JSON; `what` names the work in the logs. `work` is given `cancel`, which is
+/// cancelled if this future is dropped before the work is done (see
+/// [`encoded_on_solver_pool`]).
 pub async fn on_solver_pool<T, F>(
     engine: &Engine,
     what: &'static str,
+    cancel: Cancel,
     work: F,
 ) -> Result<Bytes, Problem>
 where
     T: serde::Serialize,
-    F: FnOnce() -> Result<T, Problem> + Send + 'static,
+    F: FnOnce(&Cancel) -> Result<T, Problem> + Send + 'static,
 {
-    encoded_on_solver_pool(engine, what, move || {
-        let answer = work()?;
+    encoded_on_solver_pool(engine, what, cancel, move |cancel| {
+        let answer = work(cancel)?;
         serde_json::to_vec(&answer).map(Bytes::from).map_err(|e| {
             tracing::error!(error = %e, what, "cannot serialize the answer");
             Problem::internal()
@@ -136,22 +143,26 @@ where
     .await
 }
 
-/// [`on_solver_pool`] for work that encodes its own answer (JSON, SVG, ...).
+/// [`on_solver_pool`] for work that encodes its own answer (JSON, SVG, ...). When this future
+/// is dropped unfinished (the request timed out, or the client went away), `cancel` is
+/// cancelled: the work stops at its next check, and its permit comes back then.
 pub async fn encoded_on_solver_pool<F>(
     engine: &Engine,
     what: &'static str,
+    cancel: Cancel,
     work: F,
 ) -> Result<Bytes, Problem>
 where
-    F: FnOnce() -> Result<Bytes, Problem> + Send + 'static,
+    F: FnOnce(&Cancel) -> Result<Bytes, Problem> + Send + 'static,
 {
+    let _cancel_on_drop = cancel.on_drop();
     let permit = engine.solver_permit().await.map_err(|e| {
         tracing::error!(error = %e, "solver pool closed");
         Problem::internal()
     })?;
     let job = tokio::task::spawn_blocking(move || {
         let _permit = permit;
-        work()
+        work(&cancel)
     });
     job.await.map_err(|e| {
         tracing::error!(error = %e, what, "blocking task failed");

@@ -10,6 +10,7 @@ use crate::contract::uncertainty::{UncertaintyRequest, UncertaintyResponse};
 use crate::contract::Problem;
 use crate::contract::Request;
 use crate::plot::{histograms_svg, Histogram};
+use crate::service::cancel::Cancel;
 use crate::service::uncertainty::{risk_levels, SampleFigures};
 use bytes::Bytes;
 use tokio::sync::mpsc;
@@ -26,12 +27,15 @@ pub async fn answer(
     encoding: Encoding,
 ) -> Result<(Bytes, Tier), Problem> {
     let parser = engine.clone();
+    // Dropping this future stops the drawing at its next sample (the solving stops by itself).
+    let cancel = Cancel::new();
+    let _cancel_on_drop = cancel.on_drop();
     // Drawing validates every sample: milliseconds per thousand, off the async workers.
     let (case, mut draws) = tokio::task::spawn_blocking(move || {
         let validator = &parser.contract().validator;
         let case = UncertaintyRequest::from_json_slice(&body, validator).map_err(Problem::from)?;
-        let draws =
-            crate::service::uncertainty::draw(&case, validator).map_err(Problem::invalid)?;
+        let draws = crate::service::uncertainty::draw(&case, validator, &cancel)
+            .map_err(Problem::invalid)?;
         Ok::<_, Problem>((case, draws))
     })
     .await

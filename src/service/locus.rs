@@ -3,14 +3,17 @@
 
 use crate::contract::locus::{AperiodicInterval, BranchPoint, LocusCase, LocusResponse, LocusStep};
 use crate::contract::roots::Frequency;
+use crate::service::cancel::Cancel;
 use crate::solver::locus::{self, Locus, Physical};
 use crate::solver::SolveError;
 
-/// The locus of a validated request.
+/// The locus of a validated request, given up at the next point once `cancel` is cancelled.
 ///
 /// # Errors
-/// [`SolveError`] when the poles cannot be counted and located at some value.
-pub fn root_locus(request: &LocusCase) -> Result<LocusResponse, SolveError> {
+/// [`SolveError`] when the poles cannot be counted and located at some value;
+/// [`SolveError::Cancelled`] once cancelled.
+pub fn root_locus(request: &LocusCase, cancel: &Cancel) -> Result<LocusResponse, SolveError> {
+    let stopped = || cancel.is_cancelled();
     let (parameter, pole_unit, result): (_, _, Locus) = match request {
         LocusCase::Physical {
             scenario,
@@ -20,14 +23,18 @@ pub fn root_locus(request: &LocusCase) -> Result<LocusResponse, SolveError> {
         } => (
             "tau_eps",
             "1/s",
-            locus::locus(&Physical::new(scenario), *min, *max, *points)?,
+            locus::locus(&Physical::new(scenario), *min, *max, *points, &stopped)?,
         ),
         LocusCase::Dimensionless {
             form,
             min,
             max,
             points,
-        } => ("zeta", "1", locus::locus(form, *min, *max, *points)?),
+        } => (
+            "zeta",
+            "1",
+            locus::locus(form, *min, *max, *points, &stopped)?,
+        ),
     };
     let frequency = |p: &num_complex::Complex64| Frequency { re: p.re, im: p.im };
     Ok(LocusResponse {

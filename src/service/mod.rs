@@ -4,6 +4,7 @@
 //! directly.
 
 pub mod batch;
+pub mod cancel;
 pub mod contact_pulse;
 pub mod fit;
 pub mod impact;

@@ -8,6 +8,7 @@
 //! fields (e0 <= e_inf, thickness < radius, the bodies approach) is drawn again, first within
 //! its strata, then anywhere, deterministically; the answer counts those samples.
 
+use super::cancel::Cancel;
 use super::sampling::{in_stratum, latin_hypercube, stratum_of, Law, Range, Truncated};
 use crate::contract::answer::ImpactResponse;
 use crate::contract::check::Validator;
@@ -53,13 +54,18 @@ pub struct Draws {
     pub redrawn: usize,
 }
 
-/// Draws the samples of `case` and validates each.
+/// Draws the samples of `case` and validates each. Once `cancel` is cancelled no further
+/// sample is drawn: the draws are cut short, for a caller that no longer answers them.
 ///
 /// # Errors
 /// A distribution that puts no probability in its field's range (`vary.<field>`); a fault of
 /// the base on a field it does not vary (`base.<field>`, judged with every varied field at
 /// its median); and, when no sample at all is valid, the faults of the first (`base.<field>`).
-pub fn draw(case: &UncertaintyCase, validator: &Validator) -> Result<Draws, Vec<FieldError>> {
+pub fn draw(
+    case: &UncertaintyCase,
+    validator: &Validator,
+    cancel: &Cancel,
+) -> Result<Draws, Vec<FieldError>> {
     let mut errors = Vec::new();
     let laws: Vec<Option<Truncated>> = case
         .varied
@@ -124,7 +130,7 @@ pub fn draw(case: &UncertaintyCase, validator: &Validator) -> Result<Draws, Vec<
     let mut first_faults: Option<Vec<FieldError>> = None;
     let mut redraws_left = REDRAWS_PER_SAMPLE * n + REDRAWS_IN_STRATUM + REDRAWS_ANYWHERE;
     for (index, point) in strata.iter().enumerate() {
-        if index == FAILED_PREFIX && jobs.iter().all(Result::is_err) {
+        if index == FAILED_PREFIX && jobs.iter().all(Result::is_err) || cancel.is_cancelled() {
             break;
         }
         let mut x: Vec<f64> = point

@@ -25,4 +25,8 @@ pub enum SolveError {
     /// The accuracy target could not be reached.
     #[error("the {0} could not be computed to the required accuracy for these parameters")]
     Accuracy(&'static str),
+    /// The computation was cancelled: nobody waits for its answer any more. Never an answer
+    /// (never cached, never sent).
+    #[error("the computation was cancelled")]
+    Cancelled,
 }

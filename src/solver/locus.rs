@@ -173,14 +173,17 @@ pub struct Locus {
 }
 
 /// The locus of `family` at `points` log-spaced values from `min` to `max` (both included).
+/// `stopped` is asked before each value: once it answers true, the locus is given up.
 ///
 /// # Errors
-/// [`SolveError`] if the poles cannot be counted and located at some value.
+/// [`SolveError`] if the poles cannot be counted and located at some value;
+/// [`SolveError::Cancelled`] once `stopped`.
 pub(crate) fn locus(
     family: &impl Family,
     min: f64,
     max: f64,
     points: usize,
+    stopped: &dyn Fn() -> bool,
 ) -> Result<Locus, SolveError> {
     let (ln_min, ln_max) = (min.ln(), max.ln());
     let at = |k: usize| {
@@ -194,6 +197,9 @@ pub(crate) fn locus(
     };
     let mut steps = Vec::with_capacity(points);
     for k in 0..points {
+        if stopped() {
+            return Err(SolveError::Cancelled);
+        }
         let value = at(k);
         steps.push(Step {
             value,

@@ -24,12 +24,12 @@ pub(super) fn refine(problem: &Search<'_>, start: Vec<f64>) -> Option<Refined> {
     let mut lambda: Option<f64> = None;
     let mut nu = 2.0;
     for iteration in 1..=MAX_ITERATIONS {
-        if problem.exhausted() {
+        if let Some(termination) = problem.stop() {
             return Some(Refined {
                 evaluation: current,
                 iterations: iteration - 1,
                 converged: false,
-                termination: "the evaluation budget of the fit was spent",
+                termination,
             });
         }
         let a = jz.transpose() * &jz;

@@ -62,4 +62,4 @@ mod search;
 mod uncertainty;
 
 pub use run::{fit, fit_body};
-pub use search::MAX_EVALUATIONS;
+pub use search::{MAX_EVALUATIONS, TIME_LIMIT};

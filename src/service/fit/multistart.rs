@@ -107,14 +107,18 @@ pub(super) fn refine_from(
     candidates: Vec<Values>,
     refined: usize,
 ) -> Option<(Refined, usize)> {
-    let mut scored: Vec<(f64, Vec<f64>)> = candidates
-        .iter()
-        .filter_map(|v| {
-            let z = problem.map.coordinates(v);
-            let (values, _) = problem.map.values(&z);
-            problem.evaluate(values).map(|e| (e.cost, z))
-        })
-        .collect();
+    let mut scored: Vec<(f64, Vec<f64>)> = Vec::with_capacity(candidates.len());
+    for v in &candidates {
+        // Past the deadline, the starts scored so far are all there is.
+        if !scored.is_empty() && problem.out_of_time() {
+            break;
+        }
+        let z = problem.map.coordinates(v);
+        let (values, _) = problem.map.values(&z);
+        if let Some(e) = problem.evaluate(values) {
+            scored.push((e.cost, z));
+        }
+    }
     scored.sort_by(|a, b| a.0.total_cmp(&b.0));
     let count = if candidates.len() > 1 { refined } else { 1 };
     let mut best: Option<Refined> = None;

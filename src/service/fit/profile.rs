@@ -44,7 +44,8 @@ pub(super) fn profile_interval(
         fixed.set(held, from_u(held, u_held + d, r_max));
         // Every profile of one fit draws on the fit's own counter, up to twice its budget.
         let left = (2 * MAX_EVALUATIONS).saturating_sub(problem.evaluations.get());
-        if left == 0 {
+        // Past the fit's deadline, no more re-fits: the covariance interval is the answer.
+        if left == 0 || problem.out_of_time() {
             return None;
         }
         let profile = Search {
@@ -57,6 +58,8 @@ pub(super) fn profile_interval(
             weights: problem.weights,
             budget: PROFILE_EVALUATIONS.min(left),
             evaluations: std::cell::Cell::new(0),
+            cancel: problem.cancel,
+            slowest: problem.slowest,
         };
         let spent = || {
             problem

@@ -12,6 +12,7 @@ use crate::contract::impact::ContactParameters;
 use crate::contract::{Contract, Problem};
 use crate::domain::{Contact, ImpactCase, OutputSpec, Scenario};
 use crate::math::chi_square_quantile;
+use crate::service::cancel::Cancel;
 use crate::service::impact::impact;
 use crate::solver::SolveError;
 
@@ -26,19 +27,21 @@ const SATURATED: f64 = 15.0;
 /// The [`Problem`] of a malformed (400) or invalid (422) body, or of a solver refusal (422).
 pub fn fit_body(body: &[u8], contract: &Contract) -> Result<Vec<u8>, Problem> {
     let case = FitRequest::from_json_slice(body, &contract.validator, contract.limits.max_times)?;
-    let response = fit(&case)?;
+    let response = fit(&case, &Cancel::new())?;
     serde_json::to_vec(&response).map_err(|e| {
         tracing::error!(error = %e, "cannot serialize the answer");
         Problem::internal()
     })
 }
 
-/// Fits a validated request.
+/// Fits a validated request. The search and the profile intervals stop at `cancel`'s
+/// deadline, if it has one: the answer is then the best point so far, `converged: false`
+/// ([`super::TIME_LIMIT`]). Once `cancel` is cancelled the fit stops at its next evaluation.
 ///
 /// # Errors
 /// [`SolveError`] when the solver declines every starting point, or the fitted scenario's
-/// answer cannot be computed.
-pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
+/// answer cannot be computed; [`SolveError::Cancelled`] once cancelled.
+pub fn fit(case: &FitCase, cancel: &Cancel) -> Result<FitResponse, SolveError> {
     let base = case.case.scenario();
     let map = Map {
         fit: case.fit.clone(),
@@ -55,6 +58,8 @@ pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
         weights: &weights,
         budget: MAX_EVALUATIONS,
         evaluations: std::cell::Cell::new(0),
+        cancel,
+        slowest: &std::cell::Cell::new(std::time::Duration::ZERO),
     };
     let mut best = refine_from(&problem, starts(case, &problem.map), REFINED_STARTS);
     // From given starts, an end in a degenerate corner (or no convergence): try the grid too.
@@ -75,7 +80,10 @@ pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
                     ) && (z.abs() > SATURATED || !z.is_finite())
                 })
     };
-    if case.given.iter().all(|g| *g) && best.as_ref().is_none_or(|(r, _)| cornered(r)) {
+    if case.given.iter().all(|g| *g)
+        && !problem.out_of_time()
+        && best.as_ref().is_none_or(|(r, _)| cornered(r))
+    {
         let mut all_omitted = case.clone();
         all_omitted.given = vec![false; case.fit.len()];
         if let Some((other, iterations)) =
@@ -89,6 +97,9 @@ pub fn fit(case: &FitCase) -> Result<FitResponse, SolveError> {
                 None => (other, iterations),
             });
         }
+    }
+    if cancel.is_cancelled() {
+        return Err(SolveError::Cancelled);
     }
     let (best, iterations) = best.ok_or(SolveError::Accuracy(
         "contact force at every starting point of the fit",
@@ -106,6 +117,9 @@ fn answer(
     let values = best.evaluation.values;
     let fitted = fitted_answer(case, &values)?;
     let uncertainty = uncertainty(problem, &best.evaluation);
+    if problem.cancel.is_cancelled() {
+        return Err(SolveError::Cancelled);
+    }
     let n = case.time.len();
     let p = case.fit.len();
     let dof = n - p;

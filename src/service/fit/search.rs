@@ -4,14 +4,28 @@
 use super::map::{Map, Values};
 use crate::contract::fit::{FitCase, FitField};
 use crate::domain::{Contact, Scenario};
+use crate::service::cancel::Cancel;
 use crate::solver::derivative::Parameter;
 use crate::solver::Solution;
 use nalgebra::{DMatrix, DVector};
+use std::time::{Duration, Instant};
 
 /// Evaluations (residuals and Jacobian) of one fit's search at most, over all its starts; its
 /// profile intervals may take as many again. The bound on a fit's time: each evaluation is
 /// one solve and one pass over the measured times.
 pub const MAX_EVALUATIONS: usize = 300;
+
+/// The search stops this many of its slowest evaluations before its deadline: what is left
+/// to do then (the evaluation under way, the start of a refinement, the fitted answer) ends
+/// before the deadline itself.
+const TAIL_EVALUATIONS: u32 = 3;
+
+/// How a search ends at its deadline (`converged: false`, the best point so far).
+pub const TIME_LIMIT: &str = "the time limit of the fit was reached";
+/// How a search ends when its evaluations are spent.
+const BUDGET_SPENT: &str = "the evaluation budget of the fit was spent";
+/// How a cancelled search ends (never answered).
+const CANCELLED: &str = "the fit was cancelled";
 
 /// The solver's derivative parameter of a fitted field.
 fn parameter(field: FitField) -> Parameter {
@@ -34,6 +48,10 @@ pub(super) struct Search<'a> {
     pub(super) budget: usize,
     /// Evaluations so far, against `budget`.
     pub(super) evaluations: std::cell::Cell<usize>,
+    /// The fit's cancellation and deadline.
+    pub(super) cancel: &'a Cancel,
+    /// The slowest evaluation of the fit so far (shared by its profile re-fits).
+    pub(super) slowest: &'a std::cell::Cell<Duration>,
 }
 
 /// One evaluation: residuals, and the Jacobian dr/dvalue (columns in `fit` order).
@@ -46,8 +64,34 @@ pub(super) struct Evaluation {
 }
 
 impl Search<'_> {
+    /// Why the search must stop now, if it must: cancelled, its evaluations spent, or its
+    /// deadline passed.
+    pub(super) fn stop(&self) -> Option<&'static str> {
+        if self.cancel.is_cancelled() {
+            Some(CANCELLED)
+        } else if self.evaluations.get() >= self.budget {
+            Some(BUDGET_SPENT)
+        } else if self.late() {
+            Some(TIME_LIMIT)
+        } else {
+            None
+        }
+    }
+
     pub(super) fn exhausted(&self) -> bool {
-        self.evaluations.get() >= self.budget
+        self.stop().is_some()
+    }
+
+    /// Whether the fit is cancelled or past its deadline (its evaluation count aside).
+    pub(super) fn out_of_time(&self) -> bool {
+        self.cancel.is_cancelled() || self.late()
+    }
+
+    /// Whether the deadline is less than [`TAIL_EVALUATIONS`] of the slowest evaluation away.
+    fn late(&self) -> bool {
+        self.cancel
+            .deadline()
+            .is_some_and(|at| Instant::now() + self.slowest.get() * TAIL_EVALUATIONS >= at)
     }
 
     fn scenario(&self, v: &Values) -> Option<Scenario> {
@@ -56,11 +100,25 @@ impl Search<'_> {
         Scenario::new(*base.head(), *base.impactor(), contact).ok()
     }
 
-    /// Residuals and Jacobian at values `v`; `None` where the solver declines.
+    /// Residuals and Jacobian at values `v`; `None` where the solver declines, or once the
+    /// fit is cancelled.
     pub(super) fn evaluate(&self, v: Values) -> Option<Evaluation> {
+        if self.cancel.is_cancelled() {
+            return None;
+        }
         self.evaluations.set(self.evaluations.get() + 1);
+        let started = Instant::now();
+        let evaluation = self.evaluate_at(v);
+        self.slowest.set(self.slowest.get().max(started.elapsed()));
+        evaluation
+    }
+
+    fn evaluate_at(&self, v: Values) -> Option<Evaluation> {
         let scenario = self.scenario(&v)?;
         let solution = Solution::new(&scenario).ok()?;
+        if self.cancel.is_cancelled() {
+            return None;
+        }
         let end = solution.summary().ok()?.contact_duration;
         let times = &self.case.time;
         let n = times.len();
