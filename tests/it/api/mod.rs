@@ -4,6 +4,7 @@
 mod batch;
 mod batch_cli;
 mod cache;
+mod cancel;
 mod cli;
 mod errors;
 mod fit;

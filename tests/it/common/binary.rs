@@ -85,3 +85,15 @@ pub fn thread_count(pid: u32) -> usize {
         .unwrap()
         .count()
 }
+
+/// The CPU time process `pid` has used so far, user and system, all its threads (fields 14
+/// and 15 of `/proc/PID/stat`, in clock ticks of 10 ms).
+pub fn cpu_seconds(pid: u32) -> f64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+    // The command name (field 2) is in parentheses and may hold spaces: count after it.
+    let fields: Vec<&str> = stat[stat.rfind(')').unwrap() + 2..]
+        .split_whitespace()
+        .collect();
+    let ticks: u64 = fields[11].parse::<u64>().unwrap() + fields[12].parse::<u64>().unwrap();
+    ticks as f64 / 100.0
+}

@@ -10,7 +10,8 @@ mod problem;
 mod server;
 
 pub use binary::{
-    client_runtime, free_port, peak_rss_bytes, run, start_binary_with, thread_count, BIN,
+    client_runtime, cpu_seconds, free_port, peak_rss_bytes, run, start_binary_with, thread_count,
+    BIN,
 };
 pub use cases::{case_body, cases, edited_case, near_lip_cases};
 pub use metrics::metric_in;
