@@ -30,7 +30,7 @@ const TIME_SHARE: f64 = 0.8;
     request_body(content = FitRequest, content_type = "application/json",
         description = "The scenario (head, impactor, contact; SI units), the contact fields to fit (their given values are the starts and may be omitted), the measured pulse (arrays or CSV) and optionally head_mass."),
     responses(
-        (status = 200, description = "The fitted parameters with standard errors, 95 % intervals, correlation and identifiability, the goodness of fit, how the search ended (`converged: false` is still a 200, with the best point found) and the fitted scenario's /impact answer at the measured times.",
+        (status = 200, description = "The fitted parameters with standard errors, 95 % intervals, correlation and identifiability, the goodness of fit, how the search ended (`converged: false` is still a 200, with the best point found: after the evaluation budget, or at the time limit, 80 % of server.request_timeout_ms from the request's arrival) and the fitted scenario's /impact answer at the measured times.",
             body = FitResponse, content_type = "application/json",
             headers(("x-request-id" = String, description = "The request's id (the client's, or a new UUID)."))),
         (status = 422, description = "A rule is violated (`invalid-request`, every field listed: lengths of time and force, too few samples, times not increasing or negative, non-finite values, an unknown or repeated `fit` name, an all-zero pulse), or the solver declines every starting point (`solver-refused`).",
