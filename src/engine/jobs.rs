@@ -20,6 +20,7 @@ use super::permits::counted;
 use crate::contract::answer::answer_bytes_bound;
 use crate::contract::{Problem, ProblemKind};
 use crate::domain::ImpactCase;
+use crate::service::cancel::Cancel;
 use std::collections::HashMap;
 use std::io::Write as _;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -193,6 +194,10 @@ pub async fn solve_jobs(
     }
     let misses = Arc::new(misses);
     let next = Arc::new(AtomicUsize::new(0));
+    // Dropping this future (the request timed out, the client went away) aborts the workers
+    // and cancels the chunks they are solving: each stops before its next item.
+    let cancel = Cancel::new();
+    let _cancel_on_drop = cancel.on_drop();
     let mut pool = tokio::task::JoinSet::new();
     for _ in 0..workers {
         pool.spawn(worker(
@@ -202,6 +207,7 @@ pub async fn solve_jobs(
             chunk,
             sink.clone(),
             window.clone(),
+            cancel.clone(),
         ));
     }
     drop(sink);
@@ -213,7 +219,9 @@ pub async fn solve_jobs(
 }
 
 /// Takes chunks of `jobs` until none is left: each chunk is solved on the blocking pool under
-/// one solver permit, its reports sent as each item is done, its answers cached.
+/// one solver permit, its reports sent as each item is done, its answers cached. A chunk stops
+/// before its next item once `cancel` is cancelled or nobody takes the reports any more; the
+/// items it has not solved are neither reported nor cached.
 async fn worker(
     engine: Engine,
     jobs: Arc<Vec<Job>>,
@@ -221,9 +229,10 @@ async fn worker(
     chunk: usize,
     sink: mpsc::UnboundedSender<ItemReport>,
     window: Option<Window>,
+    cancel: Cancel,
 ) {
     loop {
-        if sink.is_closed() || next.load(Ordering::Relaxed) >= jobs.len() {
+        if cancel.is_cancelled() || sink.is_closed() || next.load(Ordering::Relaxed) >= jobs.len() {
             return;
         }
         let start = next.fetch_add(chunk, Ordering::Relaxed);
@@ -247,16 +256,20 @@ async fn worker(
             tracing::error!("solver pool closed");
             return;
         };
-        let (chunk_jobs, metrics, chunk_sink, chunk_held) = (
+        let (chunk_jobs, metrics, chunk_sink, chunk_held, cancel) = (
             jobs.clone(),
             engine.metrics_handle(),
             sink.clone(),
             held.clone(),
+            cancel.clone(),
         );
         let solved = tokio::task::spawn_blocking(move || {
             let _permit = permit;
             let mut answers = Vec::with_capacity(end - start);
             for job in &chunk_jobs[start..end] {
+                if cancel.is_cancelled() || chunk_sink.is_closed() {
+                    break;
+                }
                 let answer = counted(&metrics, || crate::service::impact(&job.request));
                 for &index in &job.indices {
                     metrics.cache_miss();

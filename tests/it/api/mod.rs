@@ -5,6 +5,7 @@ mod answer_limits;
 mod batch;
 mod batch_cli;
 mod cache;
+mod cancel;
 mod cli;
 mod errors;
 mod fit;
