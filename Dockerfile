@@ -31,9 +31,14 @@ FROM debian:bookworm-slim
 RUN groupadd --system --gid 10001 head-impact \
     && useradd --system --uid 10001 --gid 10001 --no-create-home --shell /usr/sbin/nologin head-impact
 COPY --from=builder /usr/local/bin/head-impact /usr/local/bin/head-impact
+# Streamed answers a client does not read yet are spooled here (server.spool_dir): a volume, so
+# that a read-only root filesystem leaves it writable, on disk rather than in memory.
+RUN mkdir /spool && chown 10001:10001 /spool
+VOLUME /spool
 USER 10001:10001
 # Listen on every interface inside the container (the default is 127.0.0.1:8080).
-ENV HEAD_IMPACT_SERVER__BIND=0.0.0.0:8080
+ENV HEAD_IMPACT_SERVER__BIND=0.0.0.0:8080 \
+    HEAD_IMPACT_SERVER__SPOOL_DIR=/spool
 EXPOSE 8080
 # The binary probes GET /health itself, so the image needs no curl.
 HEALTHCHECK --interval=10s --timeout=5s --start-period=5s --retries=3 \

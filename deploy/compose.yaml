@@ -9,7 +9,8 @@
 # loopback: put a TLS proxy in front to serve beyond the host.
 #
 # The same settings as deploy/k8s/deployment.yaml (its header explains the sizing): a 64 MiB
-# cache, 192 MiB of memory, read-only root, no capabilities, uid 10001, and a stop grace above
+# cache, 32 MiB of answer memory, 192 MiB of memory, streamed answers spooled to the image's
+# /spool volume (an anonymous volume of each container, on disk), read-only root, no capabilities, uid 10001, and a stop grace above
 # the 30 s request timeout (Docker's default of 10 s would cut a long request: `docker stop -t
 # 35` by hand). scripts/check-manifests.sh validates this file.
 x-head-impact: &head-impact
@@ -24,6 +25,9 @@ x-head-impact: &head-impact
     HEAD_IMPACT_CACHE__MAX_BYTES: "67108864"
     HEAD_IMPACT_CACHE__REDIS_URL: "redis://head-impact-redis:6379"
     HEAD_IMPACT_LOG__FORMAT: "json"
+    HEAD_IMPACT_SERVER__ANSWER_MEMORY_BYTES: "33554432"
+    HEAD_IMPACT_LIMITS__MAX_ANSWER_BYTES: "16777216"
+    HEAD_IMPACT_SERVER__SPOOL_MAX_BYTES: "268435456"
   user: "10001:10001"
   read_only: true
   cap_drop: [ALL]

@@ -220,6 +220,34 @@ def attack(row, what, env=None, rss_bound=RSS_BOUND):
 # --- the attacks: each runs against `s` and returns a list of failed checks ------------------
 
 
+@attack(1, "4 x POST /fit, 5 fields, 65,536 samples, each client gone after 1 s")
+def fits_abandoned(s):
+    _, _, answer = s.post("/impact", scenario(samples=65536))
+    history = json.loads(answer)["history"]
+    body = json.dumps(dict(scenario(1.3), fit=["e0", "e_inf", "gamma", "tau_eps", "radius"],
+                           measured={"time": history["time"], "force": history["force"]})
+                      ).encode()
+    socks = []
+    for _ in range(4):
+        sock = socket.create_connection(("127.0.0.1", s.port))
+        sock.sendall(b"POST /fit HTTP/1.1\r\nhost: x\r\ncontent-type: application/json\r\n"
+                     + f"content-length: {len(body)}\r\n\r\n".encode() + body)
+        socks.append(sock)
+    time.sleep(1)
+    busy = s.metric("head_impact_solver_permits_in_use")
+    for sock in socks:
+        sock.close()
+    time.sleep(0.2)
+    failures = []
+    if not busy:
+        failures.append("the fits were not running")
+    # The least of three reads: a probe's own small solve may hold a permit for 0.1 ms.
+    left = min(s.metric("head_impact_solver_permits_in_use") for _ in range(3))
+    if left != 0:
+        failures.append(f"{left} solver permits still in use 0.2 s after the clients left")
+    return failures
+
+
 @attack(2, "POST /impact/batch of 1,000 items of 65,536 samples")
 def batch_too_large(s):
     body = [scenario(1 + i * 1e-6, samples=65536) for i in range(1000)]

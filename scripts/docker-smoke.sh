@@ -295,6 +295,10 @@ read_only="$(docker inspect --format '{{.HostConfig.ReadonlyRootfs}}' "$containe
 [ "$cap_eff" = 0000000000000000 ] || fail "effective capabilities $cap_eff"
 [ "$read_only" = true ] || fail "the root filesystem is not read-only"
 say "4. $(tr '\0' ' ' <"/proc/$pid/cmdline")runs as uid $uid, CapEff $cap_eff, read-only root"
+# The spool directory (server.spool_dir, the image's /spool volume) is writable by the server's uid.
+docker exec --user 10001:10001 "$container" sh -c 'touch /spool/probe && rm /spool/probe' \
+  || fail "/spool is not writable by uid 10001"
+say "4b. /spool (server.spool_dir) is writable under the read-only root"
 
 logs="$(docker logs "$container" 2>&1)"
 [ -n "$logs" ] || fail "the container logged nothing"

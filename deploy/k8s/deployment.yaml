@@ -6,6 +6,10 @@
 # budget + 64 MiB = 128 MiB (the same load with the cache off peaked at 37 MiB). So each pod gets
 # cache.max_bytes = 64 MiB, requests the bound (128 Mi) and is limited to the bound + 64 MiB of
 # headroom (192 Mi) for connections beyond 64 and large bodies (server.body_limit_bytes, 4 MiB).
+# Answers being built or queued get 32 MiB (server.answer_memory_bytes, limits.max_answer_bytes
+# 16 MiB): the attacks of docs/hardening.md peak under cache + answer memory + 96 MiB = 192 MiB.
+# Streamed answers a client does not read yet are spooled to /spool, an emptyDir on the node's
+# disk (not memory: a tmpfs would count against the memory limit), at most 256 MiB a stream.
 # CPU: an uncached solve costs the server about 0.29 ms of CPU (docs/performance.md), so one core
 # answers about 3,400 distinct requests/s; the soak drove two cores. Request half a core (what
 # the HorizontalPodAutoscaler's utilisation is measured against), limit two. solver.max_concurrent
@@ -72,6 +76,17 @@ spec:
               value: "redis://head-impact-redis:6379"
             - name: HEAD_IMPACT_LOG__FORMAT
               value: "json"
+            - name: HEAD_IMPACT_SERVER__ANSWER_MEMORY_BYTES
+              value: "33554432"
+            - name: HEAD_IMPACT_LIMITS__MAX_ANSWER_BYTES
+              value: "16777216"
+            - name: HEAD_IMPACT_SERVER__SPOOL_DIR
+              value: "/spool"
+            - name: HEAD_IMPACT_SERVER__SPOOL_MAX_BYTES
+              value: "268435456"
+          volumeMounts:
+            - name: spool
+              mountPath: /spool
           resources:
             requests:
               cpu: 500m
@@ -106,3 +121,7 @@ spec:
             privileged: false
             capabilities:
               drop: ["ALL"]
+      volumes:
+        - name: spool
+          emptyDir:
+            sizeLimit: 2Gi

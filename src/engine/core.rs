@@ -29,6 +29,9 @@ struct Inner {
     /// The turn of the chunks of many-item work to wait for a solver permit
     /// ([`Engine::chunk_solver_permit`]).
     chunk_turn: tokio::sync::Mutex<()>,
+    /// The whole-request computations that may hold solver permits at once
+    /// ([`Engine::whole_request_permit`]).
+    whole_requests: Arc<Semaphore>,
     /// The number of solver permits (`solver.max_concurrent`).
     solver_concurrency: usize,
     cache: ResponseCache,
@@ -73,6 +76,9 @@ impl Engine {
                 line_limit: settings.server.body_limit_bytes,
                 solver_permits: Arc::new(Semaphore::new(settings.solver_concurrency())),
                 chunk_turn: tokio::sync::Mutex::new(()),
+                whole_requests: Arc::new(Semaphore::new(
+                    settings.solver_concurrency().saturating_sub(1).max(1),
+                )),
                 solver_concurrency: settings.solver_concurrency(),
                 cache: ResponseCache::new(settings.cache.max_bytes, settings.cache_ttl())
                     .with_redis(redis),
@@ -157,6 +163,21 @@ impl Engine {
     ) -> Result<OwnedSemaphorePermit, tokio::sync::AcquireError> {
         let _turn = self.inner.chunk_turn.lock().await;
         self.solver_permit().await
+    }
+
+    /// A solver permit for a computation that holds one for its whole request (a fit, an
+    /// uncertainty study's draws, a root locus, a severity record), after a place among the
+    /// `solver.max_concurrent - 1` (at least 1) such computations that may run at once: with
+    /// two or more permits one is always left to the short solves of `/impact` and the chunks
+    /// of batches, which a few fits of many seconds would otherwise hold up.
+    ///
+    /// # Errors
+    /// The semaphore is closed (never, while the engine lives).
+    pub async fn whole_request_permit(
+        &self,
+    ) -> Result<[OwnedSemaphorePermit; 2], tokio::sync::AcquireError> {
+        let place = self.inner.whole_requests.clone().acquire_owned().await?;
+        Ok([place, self.solver_permit().await?])
     }
 
     /// The number of solver permits (`solver.max_concurrent`).

@@ -156,7 +156,7 @@ where
     F: FnOnce(&Cancel) -> Result<Bytes, Problem> + Send + 'static,
 {
     let _cancel_on_drop = cancel.on_drop();
-    let permit = engine.solver_permit().await.map_err(|e| {
+    let permit = engine.whole_request_permit().await.map_err(|e| {
         tracing::error!(error = %e, "solver pool closed");
         Problem::internal()
     })?;

@@ -304,7 +304,15 @@ fn base(samples: u64) -> Value {
 
 #[test]
 fn an_uncertainty_and_a_sweep_that_time_out_stop_and_give_their_permits_back() {
-    let server = Server::start(300, &[("HEAD_IMPACT_LIMITS__MAX_SWEEP_POINTS", "50000")]);
+    // Answers this large are refused before solving unless the answer limits allow them.
+    let server = Server::start(
+        300,
+        &[
+            ("HEAD_IMPACT_LIMITS__MAX_SWEEP_POINTS", "50000"),
+            ("HEAD_IMPACT_LIMITS__MAX_ANSWER_BYTES", "1073741824"),
+            ("HEAD_IMPACT_SERVER__ANSWER_MEMORY_BYTES", "2147483648"),
+        ],
+    );
     // 20,000 samples of 4096 output samples: seconds of work on two cores.
     let uncertainty = json!({"base": base(4096), "samples": 20_000, "seed": 11,
         "vary": {"contact.gamma": {"uniform": {"min": 0.3, "max": 0.9}}}});
@@ -327,6 +335,8 @@ fn a_batch_whose_client_goes_away_stops_solving() {
         &[
             ("HEAD_IMPACT_LIMITS__MAX_BATCH", "40000"),
             ("HEAD_IMPACT_SERVER__BODY_LIMIT_BYTES", "67108864"),
+            ("HEAD_IMPACT_LIMITS__MAX_ANSWER_BYTES", "1073741824"),
+            ("HEAD_IMPACT_SERVER__ANSWER_MEMORY_BYTES", "2147483648"),
         ],
     );
     let items: Vec<Value> = (0..ITEMS)
