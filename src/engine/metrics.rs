@@ -2,9 +2,11 @@
 //! format (version 0.0.4), which `GET /metrics` exposes.
 //!
 //! The hot path is atomics only: counters are `prometheus_client` counters, and the latency
-//! histograms are atomic ([`super::histogram`]). The per-request series (labelled by the caller's route
-//! template, method and status) live in one map under a read-write lock: a request takes the
-//! read lock, and the write lock only the first time its labels are seen.
+//! histograms are atomic ([`super::histogram`]). The per-request series (labelled by the
+//! caller's route template, method and status) live in one map under a read-write lock: a
+//! request takes the read lock, and the write lock only the first time its labels are seen.
+//! Every label set is bounded: routes are templates, methods other than the nine standard ones
+//! are all `other` ([`method_label`]), statuses are three digits.
 
 use super::histogram::{AtomicHistogram, SharedHistogram};
 use super::process::ProcessCollector;
@@ -60,6 +62,20 @@ impl RequestKey {
             [("status", self.status)],
         )
     }
+}
+
+/// The methods that keep their own `method` label; every other one is `other`.
+const KNOWN_METHODS: [&str; 9] = [
+    "GET", "HEAD", "POST", "PUT", "DELETE", "OPTIONS", "PATCH", "TRACE", "CONNECT",
+];
+
+/// The `method` label of a request: its method if it is one of [`KNOWN_METHODS`], else
+/// `other`. A client chooses the method, so the label set stays bounded only this way.
+pub fn method_label(method: &str) -> &str {
+    KNOWN_METHODS
+        .into_iter()
+        .find(|&known| known == method)
+        .unwrap_or("other")
 }
 
 /// Every per-request series: its latency histogram, whose count is also the request counter.
@@ -324,10 +340,11 @@ impl Default for Metrics {
 }
 
 impl Metrics {
-    /// Records one answered request.
+    /// Records one answered request. A method other than the nine of RFC 9110 and RFC 5789
+    /// is counted as `other` ([`method_label`]), so that made-up methods add no series.
     pub fn observe_request(&self, route: &str, method: &str, status: u16, elapsed: Duration) {
         self.requests
-            .observe(route, method, status, elapsed.as_secs_f64());
+            .observe(route, method_label(method), status, elapsed.as_secs_f64());
     }
 
     /// A cache hit of POST /impact.
@@ -421,6 +438,26 @@ impl Metrics {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn made_up_methods_share_the_other_label() {
+        let m = Metrics::default();
+        m.observe_request("/health", "GET", 200, Duration::from_millis(1));
+        m.observe_request("/health", "BREW", 405, Duration::from_millis(1));
+        m.observe_request(
+            "/health",
+            &"X".repeat(30_000),
+            405,
+            Duration::from_millis(1),
+        );
+        m.observe_request("/health", "get", 405, Duration::from_millis(1));
+        let text = m.render(CacheGauges::default(), LoadGauges::default());
+        assert!(text.contains(
+            "head_impact_http_requests_total{route=\"/health\",method=\"other\",status=\"405\"} 3"
+        ));
+        assert!(text.contains("method=\"GET\""));
+        assert!(!text.contains("BREW") && !text.contains("XXXX") && !text.contains("\"get\""));
+    }
 
     #[test]
     fn histogram_buckets_are_cumulative() {

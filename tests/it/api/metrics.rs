@@ -69,3 +69,43 @@ async fn requests_cache_and_solver_are_counted() {
         );
     }
 }
+
+/// Issue 30 row 8: before, every method a client made up was a label value of its own: 500
+/// made-up methods added 11,500 series, and 30 KB methods made /metrics gigabytes long.
+#[tokio::test]
+async fn made_up_methods_are_counted_under_one_other_label() {
+    let app = spawn_app().await;
+    // /metrics's own series exist before the baseline is taken.
+    app.get("/metrics").await;
+    let before = app.get("/metrics").await.text().await.unwrap().len();
+    let long = "Q".repeat(30 * 1024);
+    let methods: Vec<String> = (0..50)
+        .map(|i| format!("MADEUP{i}"))
+        .chain([long.clone()])
+        .collect();
+    for method in &methods {
+        let method = reqwest::Method::from_bytes(method.as_bytes()).unwrap();
+        let response = app
+            .client
+            .request(method, format!("{}/health", app.address))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(response.status(), 405);
+    }
+    let text = app.get("/metrics").await.text().await.unwrap();
+    assert!(!text.contains("MADEUP"), "a made-up method is a label");
+    assert!(!text.contains(&long[..64]), "the 30 KB method is a label");
+    assert!(
+        text.len() < before + 8 * 1024,
+        "/metrics grew from {before} to {} bytes",
+        text.len()
+    );
+    assert_eq!(
+        metric_in(
+            &text,
+            r#"head_impact_http_requests_total{route="/health",method="other",status="405"}"#
+        ),
+        methods.len() as f64
+    );
+}
