@@ -60,7 +60,9 @@ pub fn app(state: AppState) -> Router {
 }
 
 /// Wraps the routes in the service's middleware, innermost first: problem details for every
-/// error, gzip, CORS, panic catching, metrics, tracing, request ids.
+/// error, gzip, CORS, panic catching, metrics, tracing, request ids (a client's id is kept
+/// only if [`usable_request_id`] accepts it; otherwise, or when there is none, it is a fresh
+/// UUID).
 fn with_middleware(router: Router, state: AppState) -> Router {
     let request_id = HeaderName::from_static("x-request-id");
     let cors = cors_layer(&state.inner.cors_origins);
@@ -110,6 +112,36 @@ fn with_middleware(router: Router, state: AppState) -> Router {
         )
         .layer(PropagateRequestIdLayer::new(request_id.clone()))
         .layer(SetRequestIdLayer::new(request_id, MakeRequestUuid))
+        .layer(middleware::from_fn(drop_unusable_request_id))
+}
+
+/// The longest client `x-request-id` kept (bytes).
+const MAX_REQUEST_ID_BYTES: usize = 128;
+
+/// Whether a client's `x-request-id` is echoed and logged as it is: at most
+/// [`MAX_REQUEST_ID_BYTES`] of printable ASCII (0x21 to 0x7E, so no spaces or control bytes).
+fn usable_request_id(id: &HeaderValue) -> bool {
+    let bytes = id.as_bytes();
+    !bytes.is_empty()
+        && bytes.len() <= MAX_REQUEST_ID_BYTES
+        && bytes.iter().all(|b| (0x21..=0x7E).contains(b))
+}
+
+/// Removes the `x-request-id` headers unless there is exactly one and it is usable, so that
+/// the request-id layer inside gives the request a fresh UUID instead of echoing and logging
+/// what the client sent.
+async fn drop_unusable_request_id(mut request: Request, next: Next) -> Response {
+    let headers = request.headers_mut();
+    let mut ids = headers.get_all("x-request-id").iter();
+    let usable = match (ids.next(), ids.next()) {
+        (None, _) => true,
+        (Some(id), None) => usable_request_id(id),
+        (Some(_), Some(_)) => false,
+    };
+    if !usable {
+        headers.remove("x-request-id");
+    }
+    next.run(request).await
 }
 
 fn cors_layer(origins: &[String]) -> Option<CorsLayer> {

@@ -99,3 +99,52 @@ async fn cors_is_off_by_default_and_configurable() {
         .get("access-control-allow-origin")
         .is_none());
 }
+
+/// Issue 30 row 11: an `x-request-id` is echoed and logged only if it is at most 128 bytes of
+/// printable ASCII; any other is replaced by a fresh UUID (before, a 64 KB id came back whole).
+#[tokio::test]
+async fn unusable_request_ids_are_replaced_by_a_fresh_uuid() {
+    let app = spawn_app().await;
+    let answer_id = |value: axum::http::HeaderValue| {
+        let request = app
+            .client
+            .get(format!("{}/health", app.address))
+            .header("x-request-id", value);
+        async move {
+            let response = request.send().await.unwrap();
+            assert_eq!(response.status(), 200);
+            response.headers()["x-request-id"].as_bytes().to_vec()
+        }
+    };
+    let is_uuid = |id: &[u8]| {
+        id.len() == 36
+            && id.iter().enumerate().all(|(i, &b)| {
+                if matches!(i, 8 | 13 | 18 | 23) {
+                    b == b'-'
+                } else {
+                    b.is_ascii_hexdigit()
+                }
+            })
+    };
+    let longest = "a".repeat(128);
+    for kept in ["abc-123", longest.as_str(), "!~"] {
+        let id = answer_id(kept.parse().unwrap()).await;
+        assert_eq!(id, kept.as_bytes(), "a usable id is echoed");
+    }
+    let replaced = [
+        "b".repeat(64 * 1024).into_bytes(),
+        "c".repeat(129).into_bytes(),
+        b"abc 123".to_vec(),
+        b"abc\xff\xfe".to_vec(),
+        b"tab\there".to_vec(),
+    ];
+    for sent in replaced {
+        let id = answer_id(axum::http::HeaderValue::from_bytes(&sent).unwrap()).await;
+        assert!(
+            is_uuid(&id),
+            "{:?}... answered with {:?}",
+            String::from_utf8_lossy(&sent[..sent.len().min(16)]),
+            String::from_utf8_lossy(&id[..id.len().min(64)])
+        );
+    }
+}
