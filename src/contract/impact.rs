@@ -176,7 +176,8 @@ pub struct OutputGrid {
 #[schema(title = "OutputTimes")]
 pub struct OutputTimes {
     /// Explicit times, in seconds (s), answered in the order given. Range: every entry >= 0;
-    /// 1 to limits.max_times entries. Excludes samples and t_end.
+    /// 1 to limits.max_times entries. Excludes samples and t_end. -0.0 is read as 0.0, so the
+    /// answer's times are never -0.
     #[schema(min_items = 1, example = json!([0.0, 1.0e-6, 2.0e-6]))]
     pub times: Vec<NonNegativeTime>,
 }
@@ -200,6 +201,16 @@ impl utoipa::PartialSchema for NonNegativeTime {
 }
 
 impl ToSchema for NonNegativeTime {}
+
+/// `t`, with -0.0 read as 0.0: the two are one time and one cache entry, so the answer shows
+/// the same time whichever a client sent first.
+fn unsigned_zero(t: f64) -> f64 {
+    if t == 0.0 {
+        0.0
+    } else {
+        t
+    }
+}
 
 /// A count written as any integral JSON number (`256` or `256.0`), as JSON Schema's `integer`.
 pub(crate) fn optional_count<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u64>, D::Error> {
@@ -407,7 +418,7 @@ impl ImpactRequest {
         let output = match &self.output {
             None => OutputSpec::default(),
             Some(Output::Times(list)) => {
-                OutputSpec::Times(list.times.iter().map(|t| t.0).collect())
+                OutputSpec::Times(list.times.iter().map(|t| unsigned_zero(t.0)).collect())
             }
             Some(Output::Grid(grid)) => OutputSpec::Grid {
                 samples: grid

@@ -148,3 +148,38 @@ async fn every_impact_answer_carries_cache_status() {
         );
     }
 }
+
+/// Issue 30 row 12: `output.times` entries of -0.0 and 0.0 are one time and one cache entry, so
+/// -0.0 is read as 0.0: whichever a client sends first, no answer shows -0 (before, the
+/// second client got the first one's sign in `history.time` and the CSV).
+#[tokio::test]
+async fn minus_zero_in_output_times_is_read_as_zero_whichever_comes_first() {
+    let times = |zero: f64| edited_case(|r| r["output"] = json!({"times": [zero, 1e-6]}));
+    assert!(times(-0.0).contains("-0.0"), "the request carries -0.0");
+    for order in [[-0.0, 0.0], [0.0, -0.0]] {
+        let app = spawn_app().await;
+        let mut answers = Vec::new();
+        for zero in order {
+            let json = app.post_impact(times(zero)).await;
+            assert_eq!(json.status(), 200);
+            let json: serde_json::Value = json.json().await.unwrap();
+            let first = json["history"]["time"][0].as_f64().unwrap();
+            assert!(
+                first == 0.0 && first.is_sign_positive(),
+                "{order:?}: {first}"
+            );
+            answers.push(json["history"]["time"].to_string());
+            let csv = app
+                .post_json("/impact/csv", times(zero))
+                .await
+                .text()
+                .await
+                .unwrap();
+            let first_row = csv.lines().nth(1).unwrap();
+            assert!(!first_row.starts_with('-'), "{order:?}: {first_row}");
+            answers.push(csv);
+        }
+        assert_eq!(answers[0], answers[2], "{order:?}");
+        assert_eq!(answers[1], answers[3], "{order:?}");
+    }
+}
