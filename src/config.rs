@@ -57,6 +57,11 @@ pub struct ServerSettings {
     pub stream_timeout_ms: u64,
     /// Most open client connections; a new one beyond it is closed at once.
     pub max_connections: usize,
+    /// Most streams (requests) open at once on one HTTP/2 connection.
+    pub http2_max_streams: u32,
+    /// Interval of the keep-alive pings of an HTTP/2 connection, and how long an answer to
+    /// one may take before the connection is closed (ms).
+    pub http2_keepalive_interval_ms: u64,
 }
 
 /// `[limits]`.
@@ -272,6 +277,12 @@ const RULES: &[Rule] = &[
         positive(s.server.max_connections)
     }),
     ("server.max_in_flight", |s| positive(s.server.max_in_flight)),
+    ("server.http2_max_streams", |s| {
+        positive(s.server.http2_max_streams)
+    }),
+    ("server.http2_keepalive_interval_ms", |s| {
+        positive(s.server.http2_keepalive_interval_ms)
+    }),
     ("limits.max_samples", |s| at_least(s.limits.max_samples, 2)),
     ("limits.max_times", |s| at_least(s.limits.max_times, 1)),
     ("limits.max_batch", |s| at_least(s.limits.max_batch, 1)),
@@ -600,6 +611,16 @@ mod tests {
                 "cors.allowed_origins",
             ),
             ("HEAD_IMPACT_LIMITS__MAX_BATCH", "0", "limits.max_batch"),
+            (
+                "HEAD_IMPACT_SERVER__HTTP2_MAX_STREAMS",
+                "0",
+                "server.http2_max_streams",
+            ),
+            (
+                "HEAD_IMPACT_SERVER__HTTP2_KEEPALIVE_INTERVAL_MS",
+                "0",
+                "server.http2_keepalive_interval_ms",
+            ),
             (
                 "HEAD_IMPACT_LIMITS__MAX_SWEEP_POINTS",
                 "0",

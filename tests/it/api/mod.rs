@@ -8,6 +8,7 @@ mod cli;
 mod errors;
 mod fit;
 mod hostile;
+mod http2;
 mod impact;
 mod locus;
 mod metrics;
