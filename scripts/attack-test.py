@@ -224,7 +224,7 @@ def attack(row, what, env=None, rss_bound=RSS_BOUND):
 def fits_abandoned(s):
     _, _, answer = s.post("/impact", scenario(samples=65536))
     history = json.loads(answer)["history"]
-    body = json.dumps(dict(scenario(1.3), fit=["e0", "e_inf", "gamma", "tau_eps", "radius"],
+    body = json.dumps(dict(scenario(0.8), fit=["e0", "e_inf", "gamma", "tau_eps", "radius"],
                            measured={"time": history["time"], "force": history["force"]})
                       ).encode()
     socks = []
@@ -425,6 +425,118 @@ def big_streams(s):
     for r in results:
         failures += r
     return failures
+
+
+def h2c_preface(sock):
+    """The HTTP/2 client preface and an empty SETTINGS frame (prior knowledge, no TLS)."""
+    sock.sendall(b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + b"\x00\x00\x00\x04\x00\x00\x00\x00\x00")
+
+
+def closed_within(sock, seconds):
+    """Whether the server closes `sock` within `seconds` (whatever it sends first)."""
+    sock.settimeout(seconds)
+    end = time.time() + seconds
+    try:
+        while time.time() < end:
+            if not sock.recv(65536):
+                return True
+    except ConnectionResetError:
+        return True
+    except OSError:
+        return False
+    return False
+
+
+@attack(7, "h2c: 50 idle, ping-only and unfinished-header connections, max_connections 52",
+        env={"HEAD_IMPACT_SERVER__MAX_CONNECTIONS": "52",
+             "HEAD_IMPACT_SERVER__IDLE_TIMEOUT_MS": "1000",
+             "HEAD_IMPACT_SERVER__HEADER_READ_TIMEOUT_MS": "1000"})
+def h2c_idle(s):
+    import h2.config
+    import h2.connection
+    socks = []
+    for k in range(50):
+        sock = socket.create_connection(("127.0.0.1", s.port))
+        h2c_preface(sock)
+        if k % 3 == 1:  # a PING now and then
+            conn = h2.connection.H2Connection(h2.config.H2Configuration(client_side=True))
+            conn.initiate_connection()
+            conn.ping(b"12345678")
+            sock.sendall(conn.data_to_send())
+        elif k % 3 == 2:  # a HEADERS frame without END_HEADERS, never continued
+            sock.sendall(b"\x00\x00\x05\x01\x00\x00\x00\x00\x01" + b"\x82\x86\x84\x41\x8a")
+        socks.append(sock)
+    failures = []
+    closed = sum(closed_within(sock, 4.0) for sock in socks)
+    if closed != 50:
+        failures.append(f"{closed} of 50 h2c connections closed within 4 s")
+    for sock in socks:
+        sock.close()
+    status, _, _ = s.get("/health")
+    if status != 200:
+        failures.append(f"/health after: {status}")
+    return failures
+
+
+@attack(8, "500 made-up methods and 2,000 requests with 30 KB methods")
+def made_up_methods(s):
+    before = len(s.get("/metrics")[2])
+
+    def send(method):
+        sock = socket.create_connection(("127.0.0.1", s.port))
+        sock.sendall(method + b" /health HTTP/1.1\r\nhost: x\r\nconnection: close\r\n\r\n")
+        sock.settimeout(5)
+        try:
+            while sock.recv(65536):
+                pass
+        except OSError:
+            pass
+        sock.close()
+    for k in range(500):
+        send(f"M{k:03d}".encode())
+    for k in range(2000):
+        send(b"X" * 30000 + str(k).encode())
+    after = len(s.get("/metrics")[2])
+    if after - before > 16 * 1024:
+        return [f"/metrics grew by {after - before} bytes"]
+    return []
+
+
+@attack(11, "x-request-id of 64 KB and not printable ASCII")
+def request_ids(s):
+    failures = []
+    for sent in (b"a" * 65536, b"caf\xc3\xa9 au lait"):
+        sock = socket.create_connection(("127.0.0.1", s.port))
+        sock.sendall(b"GET /health HTTP/1.1\r\nhost: x\r\nconnection: close\r\nx-request-id: "
+                     + sent + b"\r\n\r\n")
+        answer = b""
+        sock.settimeout(5)
+        try:
+            while chunk := sock.recv(65536):
+                answer += chunk
+        except OSError:
+            pass
+        sock.close()
+        head = answer.split(b"\r\n\r\n", 1)[0].lower()
+        echoed = [line for line in head.split(b"\r\n") if line.startswith(b"x-request-id:")]
+        if len(echoed) != 1 or len(echoed[0].split(b":", 1)[1].strip()) != 36:
+            failures.append(f"id of {len(sent)} bytes answered with {echoed[:1]!r:.80}")
+    return failures
+
+
+@attack(12, "output.times with -0.0, then with 0.0")
+def negative_zero(s):
+    answers = []
+    for zero in ("-0.0", "0.0"):
+        body = json.dumps(scenario())[:-1] + ', "output": {"times": [' + zero + ', 1e-6]}}'
+        status, _, answer = s.post("/impact", body.encode())
+        answers.append(json.loads(answer)["history"]["time"][0])
+        status, _, csv = s.post("/impact/csv", body.encode())
+        if csv.split(b"\n")[1].startswith(b"-"):
+            return [f"the CSV of {zero} starts with a minus"]
+    if answers != [0.0, 0.0] or any(str(a).startswith("-") for a in answers):
+        return [f"history.time[0]: {answers}"]
+    return []
 
 
 def main():

@@ -119,6 +119,8 @@ pub struct ResponseCache {
     /// The seed of the keys' own hashes ([`Hashed`]).
     seed: KeyHasher,
     capacity: u64,
+    /// Weight inserted since evictions were last applied ([`ResponseCache::insert`]).
+    unapplied: Arc<std::sync::atomic::AtomicU64>,
     /// The shared tier behind memory, if configured.
     redis: Option<RedisTier>,
 }
@@ -221,6 +223,7 @@ impl ResponseCache {
             bodies: bodies.build_with_hasher(KeyHasher::default()),
             seed: KeyHasher::default(),
             capacity: max_bytes,
+            unapplied: Arc::default(),
             redis: None,
         }
     }
@@ -326,13 +329,26 @@ impl ResponseCache {
 
     /// Stores `answer` for `key` (for callers that computed it themselves, such as a batch),
     /// in memory and, without waiting, in Redis.
+    ///
+    /// moka applies evictions in batches, on its own schedule (every few hundred
+    /// milliseconds): answers of 65,536 samples (2.6 MB) inserted at a few hundred a second
+    /// grew the process by hundreds of MiB above the budget between two batches. So once the
+    /// weight inserted since the last batch reaches an eighth of the budget, the insert applies
+    /// the evictions itself.
     pub async fn insert(&self, key: Arc<ImpactCase>, answer: Answer) {
+        use std::sync::atomic::Ordering;
         if let Some(redis) = &self.redis {
             redis.put(&key, || encode(&answer));
         }
+        let weighed = u64::from(weight(&key, &answer));
         self.cache
             .insert(Hashed::new(key, &self.seed), answer)
             .await;
+        let unapplied = self.unapplied.fetch_add(weighed, Ordering::Relaxed) + weighed;
+        if unapplied >= self.capacity / 8 {
+            self.unapplied.store(0, Ordering::Relaxed);
+            self.cache.run_pending_tasks().await;
+        }
     }
 
     /// Entries, weighted size and capacity, after applying pending evictions.
