@@ -542,7 +542,7 @@ def negative_zero(s):
 def main():
     table = []
     failed = False
-    for row, what, env, rss_bound, fn in ROWS:
+    for row, what, env, rss_bound, fn in sorted(ROWS, key=lambda r: int(r[0])):
         if ONLY and row not in ONLY:
             continue
         s = Server(env)
