@@ -22,6 +22,10 @@
 //! cut by the watchdog; hyper's HTTP/2 keep-alive pings (`server.http2_keepalive_interval_ms`)
 //! close a connection whose peer stopped answering, and `server.http2_max_streams` caps the
 //! streams open at once on one connection.
+//!
+//! **Both.** A write that has waited `server.stream_idle_timeout_ms` for a client that has
+//! sent nothing meanwhile fails ([`Watched`]), and hyper closes the connection: a client that
+//! never reads its answer holds neither the connection nor the answer's memory for longer.
 
 use hyper::body::{Body, Frame, Incoming, SizeHint};
 use hyper::rt::{Sleep, Timer};
@@ -83,6 +87,11 @@ pub struct Watched<T> {
     activity: Arc<Activity>,
     /// Bytes of [`PREFACE`] matched so far; `usize::MAX` once a byte did not match.
     preface_matched: usize,
+    /// Longest a write may wait with nothing read (`server.stream_idle_timeout_ms`).
+    write_stall: Duration,
+    /// Since when the write in progress has been waiting for the client.
+    blocked_since: Option<Instant>,
+    stall_timer: Option<Pin<Box<tokio::time::Sleep>>>,
 }
 
 impl<T> Watched<T> {
@@ -113,12 +122,13 @@ pub struct ConnectionTimer {
     idle: Duration,
 }
 
-/// Wraps `io` and makes the timer hyper is to use for it on HTTP/1, and the connection's
-/// watchdog.
+/// Wraps `io` (its writes bounded by `write_stall`) and makes the timer hyper is to use for it
+/// on HTTP/1, and the connection's watchdog.
 pub fn watch<T>(
     io: T,
     header_read: Duration,
     idle: Duration,
+    write_stall: Duration,
 ) -> (Watched<T>, ConnectionTimer, Watchdog) {
     let activity = Arc::new(Activity {
         opened: Instant::now(),
@@ -140,6 +150,9 @@ pub fn watch<T>(
         io,
         activity,
         preface_matched: 0,
+        write_stall,
+        blocked_since: None,
+        stall_timer: None,
     };
     (watched, timer, watchdog)
 }
@@ -292,17 +305,56 @@ impl<T: AsyncRead + Unpin> AsyncRead for Watched<T> {
     }
 }
 
+impl<T> Watched<T> {
+    /// `polled` (a write or flush of the connection), or an error once the client has taken no
+    /// byte of what the server writes, and sent none, for the write-stall bound: the connection
+    /// is then closed, and the answer it held (and its place in the answer memory budget) with
+    /// it. A client reading slowly but steadily, or still sending its body, is not stalled.
+    fn unless_stalled<R>(
+        &mut self,
+        cx: &mut Context<'_>,
+        polled: Poll<std::io::Result<R>>,
+    ) -> Poll<std::io::Result<R>> {
+        if polled.is_ready() {
+            self.blocked_since = None;
+            return polled;
+        }
+        let since = *self.blocked_since.get_or_insert_with(Instant::now);
+        let deadline = since.max(self.activity.last_read()) + self.write_stall;
+        if Instant::now() >= deadline {
+            return Poll::Ready(Err(std::io::Error::new(
+                std::io::ErrorKind::TimedOut,
+                format!(
+                    "the client took no byte of its answer for {} ms (server.stream_idle_timeout_ms)",
+                    self.write_stall.as_millis()
+                ),
+            )));
+        }
+        let sleep = self
+            .stall_timer
+            .get_or_insert_with(|| Box::pin(tokio::time::sleep_until(deadline.into())));
+        if sleep.deadline() != deadline.into() {
+            sleep.as_mut().reset(deadline.into());
+        }
+        // Woken at the deadline, to look again.
+        let _ = sleep.as_mut().poll(cx);
+        Poll::Pending
+    }
+}
+
 impl<T: AsyncWrite + Unpin> AsyncWrite for Watched<T> {
     fn poll_write(
         mut self: Pin<&mut Self>,
         cx: &mut Context<'_>,
         buf: &[u8],
     ) -> Poll<std::io::Result<usize>> {
-        Pin::new(&mut self.io).poll_write(cx, buf)
+        let polled = Pin::new(&mut self.io).poll_write(cx, buf);
+        self.unless_stalled(cx, polled)
     }
 
     fn poll_flush(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<std::io::Result<()>> {
-        Pin::new(&mut self.io).poll_flush(cx)
+        let polled = Pin::new(&mut self.io).poll_flush(cx);
+        self.unless_stalled(cx, polled)
     }
 
     fn poll_shutdown(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<std::io::Result<()>> {
@@ -314,7 +366,8 @@ impl<T: AsyncWrite + Unpin> AsyncWrite for Watched<T> {
         cx: &mut Context<'_>,
         bufs: &[std::io::IoSlice<'_>],
     ) -> Poll<std::io::Result<usize>> {
-        Pin::new(&mut self.io).poll_write_vectored(cx, bufs)
+        let polled = Pin::new(&mut self.io).poll_write_vectored(cx, bufs);
+        self.unless_stalled(cx, polled)
     }
 
     fn is_write_vectored(&self) -> bool {

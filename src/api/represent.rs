@@ -28,15 +28,21 @@ pub fn answer_in(media: &'static str, body: Bytes) -> Response {
 pub fn answer_held(media: &'static str, answer: HeldAnswer) -> Response {
     let mut response = answer_in(media, Bytes::new());
     *response.body_mut() = Body::new(HeldBody {
-        body: Some(answer.body),
+        body: answer.body,
         _held: answer.held,
     });
     response
 }
 
-/// A body of one frame that keeps its reservation until it is dropped.
+/// Most bytes of one frame of a [`HeldBody`].
+const HELD_FRAME_BYTES: usize = 256 * 1024;
+
+/// A body that keeps its reservation until its last frame has been taken. It is given in
+/// frames of [`HELD_FRAME_BYTES`]: hyper takes the next frame only once its write buffer has
+/// room, so the reservation lasts while the answer waits for the client (one frame of
+/// 23 MB would be taken, and the body dropped, at once).
 struct HeldBody {
-    body: Option<Bytes>,
+    body: Bytes,
     _held: Reservation,
 }
 
@@ -48,15 +54,20 @@ impl http_body::Body for HeldBody {
         mut self: std::pin::Pin<&mut Self>,
         _: &mut std::task::Context<'_>,
     ) -> std::task::Poll<Option<Result<http_body::Frame<Bytes>, Self::Error>>> {
-        std::task::Poll::Ready(self.body.take().map(|b| Ok(http_body::Frame::data(b))))
+        if self.body.is_empty() {
+            return std::task::Poll::Ready(None);
+        }
+        let take = self.body.len().min(HELD_FRAME_BYTES);
+        let frame = self.body.split_to(take);
+        std::task::Poll::Ready(Some(Ok(http_body::Frame::data(frame))))
     }
 
     fn is_end_stream(&self) -> bool {
-        self.body.is_none()
+        self.body.is_empty()
     }
 
     fn size_hint(&self) -> http_body::SizeHint {
-        http_body::SizeHint::with_exact(self.body.as_ref().map_or(0, |b| b.len() as u64))
+        http_body::SizeHint::with_exact(self.body.len() as u64)
     }
 }
 

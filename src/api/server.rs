@@ -47,6 +47,8 @@ pub struct Application {
     local_addr: SocketAddr,
     header_read_timeout: Duration,
     idle_timeout: Duration,
+    /// Longest a write may wait for a client that sends nothing (`server.stream_idle_timeout_ms`).
+    write_stall: Duration,
     max_connections: usize,
     http2_max_streams: u32,
     http2_keepalive_interval: Duration,
@@ -77,6 +79,7 @@ impl Application {
             local_addr,
             header_read_timeout: Duration::from_millis(settings.server.header_read_timeout_ms),
             idle_timeout: Duration::from_millis(settings.server.idle_timeout_ms),
+            write_stall: Duration::from_millis(settings.server.stream_idle_timeout_ms),
             max_connections: connection_cap(settings.server.max_connections),
             http2_max_streams: settings.server.http2_max_streams,
             http2_keepalive_interval: Duration::from_millis(
@@ -151,8 +154,12 @@ impl Application {
                 drop(stream);
                 continue;
             };
-            let (stream, timer, watchdog) =
-                watch(stream, self.header_read_timeout, self.idle_timeout);
+            let (stream, timer, watchdog) = watch(
+                stream,
+                self.header_read_timeout,
+                self.idle_timeout,
+                self.write_stall,
+            );
             let service = watchdog.count(TowerToHyperService::new(self.router.clone()));
             let mut connection_builder = builder.clone();
             connection_builder.http1().timer(timer);

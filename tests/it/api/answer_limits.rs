@@ -221,3 +221,55 @@ fn the_server_runs_with_a_fixed_mmap_threshold() {
         Some("glibc.malloc.mmap_threshold=131072")
     );
 }
+
+/// A client that never reads a whole answer is closed after `server.stream_idle_timeout_ms`,
+/// and the answer's place in `server.answer_memory_bytes` comes back: a second client whose
+/// identical batch needs that place is answered (without the bound it would wait until its
+/// request timeout).
+#[tokio::test]
+async fn a_client_that_never_reads_its_answer_gives_its_memory_back() {
+    let app = spawn_app_with(|s| {
+        s.server.stream_idle_timeout_ms = 500;
+        s.limits.max_answer_bytes = 32 << 20;
+        s.server.answer_memory_bytes = 64 << 20;
+        s.server.request_timeout_ms = 20_000;
+    })
+    .await;
+    // Nine items of 65,536 samples: 29.6 MB weighed, 59 MB reserved, most of the budget.
+    let body = Value::from(items(9, 65536)).to_string();
+    let socket = tokio::net::TcpSocket::new_v4().unwrap();
+    socket.set_recv_buffer_size(4096).unwrap();
+    let mut stalled = socket
+        .connect(format!("127.0.0.1:{}", app.port).parse().unwrap())
+        .await
+        .unwrap();
+    stalled
+        .write_all(
+            format!(
+                "POST /impact/batch HTTP/1.1\r\nhost: x\r\ncontent-type: application/json\r\ncontent-length: {}\r\n\r\n{body}",
+                body.len()
+            )
+            .as_bytes(),
+        )
+        .await
+        .unwrap();
+    // The first batch has its place; the second waits for it.
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let second = tokio::time::timeout(
+        Duration::from_secs(15),
+        app.post_json("/impact/batch", body.clone()),
+    )
+    .await
+    .expect("the second batch is answered once the stalled client is closed");
+    assert_eq!(second.status(), 200);
+    assert!(second.bytes().await.unwrap().len() > 20 << 20);
+    // The stalled client got part of its answer, then the end of the connection.
+    let mut got = Vec::new();
+    let read = tokio::time::timeout(Duration::from_secs(10), stalled.read_to_end(&mut got)).await;
+    let whole = got.len() > 20 << 20;
+    assert!(
+        !whole,
+        "the stalled client was sent everything ({} bytes, {read:?})",
+        got.len()
+    );
+}

@@ -305,12 +305,14 @@ fn base(samples: u64) -> Value {
 #[test]
 fn an_uncertainty_and_a_sweep_that_time_out_stop_and_give_their_permits_back() {
     // Answers this large are refused before solving unless the answer limits allow them.
+    // A 1 s timeout against seconds of solving: the parse and validation before the first
+    // solve stay far inside it on a loaded machine.
     let server = Server::start(
-        300,
+        1000,
         &[
             ("HEAD_IMPACT_LIMITS__MAX_SWEEP_POINTS", "50000"),
-            ("HEAD_IMPACT_LIMITS__MAX_ANSWER_BYTES", "1073741824"),
-            ("HEAD_IMPACT_SERVER__ANSWER_MEMORY_BYTES", "2147483648"),
+            ("HEAD_IMPACT_LIMITS__MAX_ANSWER_BYTES", "2147483648"),
+            ("HEAD_IMPACT_SERVER__ANSWER_MEMORY_BYTES", "4294967296"),
         ],
     );
     // 20,000 samples of 4096 output samples: seconds of work on two cores.
@@ -322,8 +324,9 @@ fn an_uncertainty_and_a_sweep_that_time_out_stop_and_give_their_permits_back() {
         &uncertainty.to_string(),
         "uncertainty",
     );
-    let sweep = json!({"base": base(16), "parameter": "impactor.velocity",
-        "range": {"min": 1.0, "max": 5.0, "points": 50_000}});
+    // 5,000 points of 4096 output samples: seconds of solving, little to validate.
+    let sweep = json!({"base": base(4096), "parameter": "impactor.velocity",
+        "range": {"min": 1.0, "max": 5.0, "points": 5_000}});
     times_out_and_stops(&server, "/impact/sweep", &sweep.to_string(), "sweep");
 }
 
