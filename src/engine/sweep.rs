@@ -11,6 +11,7 @@ use crate::contract::sweep::SweepRequest;
 use crate::contract::Problem;
 use crate::contract::Request;
 use crate::domain::OutputSpec;
+use crate::service::cancel::Cancel;
 use bytes::Bytes;
 
 /// The answer of the sweep request `body` in `encoding` (JSON, or the SVG plot; CSV is
@@ -63,19 +64,28 @@ pub async fn answer(
         .unzip();
     let reports = solve_in_order(engine, jobs).await;
     let tier = all_hits(&reports);
+    // The answer is written off the async workers; a request that ends meanwhile (a 408, the
+    // client gone) stops the writing at the next point.
+    let cancel = Cancel::new();
+    let _cancel_on_drop = cancel.on_drop();
     let body = tokio::task::spawn_blocking(move || {
         let answers = reports.iter().map(|r| match &r.answer {
             ItemAnswer::Solved(solved) => Ok(&solved.response),
             ItemAnswer::Failed(problem) => Err(problem),
         });
-        let answer = crate::service::sweep::sweep_answer(&parameter, history, &values, answers);
         if svg {
+            let answer = crate::service::sweep::sweep_answer(&parameter, history, &values, answers);
             return sweep_svg(&answer, &unit);
         }
-        serde_json::to_vec(&answer).map(Bytes::from).map_err(|e| {
-            tracing::error!(error = %e, "cannot serialize the sweep answer");
-            Problem::internal()
-        })
+        match crate::service::sweep::sweep_json(&parameter, history, &values, answers, &cancel) {
+            Ok(Some(body)) => Ok(Bytes::from(body)),
+            // Nobody is waiting for it.
+            Ok(None) => Err(Problem::internal()),
+            Err(e) => {
+                tracing::error!(error = %e, "cannot serialize the sweep answer");
+                Err(Problem::internal())
+            }
+        }
     })
     .await
     .map_err(|e| {

@@ -311,12 +311,14 @@ fn an_uncertainty_and_a_sweep_that_time_out_stop_and_give_their_permits_back() {
         1000,
         &[
             ("HEAD_IMPACT_LIMITS__MAX_SWEEP_POINTS", "50000"),
+            ("HEAD_IMPACT_LIMITS__MAX_UNCERTAINTY_SAMPLES", "200000"),
             ("HEAD_IMPACT_LIMITS__MAX_ANSWER_BYTES", "2147483648"),
             ("HEAD_IMPACT_SERVER__ANSWER_MEMORY_BYTES", "4294967296"),
         ],
     );
-    // 20,000 samples of 4096 output samples: seconds of work on two cores.
-    let uncertainty = json!({"base": base(4096), "samples": 20_000, "seed": 11,
+    // 200,000 samples (an uncertainty solve computes the figures, not the history: about
+    // 0.05 ms each): seconds of work on two cores.
+    let uncertainty = json!({"base": base(4096), "samples": 200_000, "seed": 11,
         "vary": {"contact.gamma": {"uniform": {"min": 0.3, "max": 0.9}}}});
     times_out_and_stops(
         &server,
@@ -324,9 +326,10 @@ fn an_uncertainty_and_a_sweep_that_time_out_stop_and_give_their_permits_back() {
         &uncertainty.to_string(),
         "uncertainty",
     );
-    // 5,000 points of 4096 output samples: seconds of solving, little to validate.
-    let sweep = json!({"base": base(4096), "parameter": "impactor.velocity",
-        "range": {"min": 1.0, "max": 5.0, "points": 5_000}});
+    // 5,000 points whose 4096-sample histories are asked for: seconds of solving, little to
+    // validate.
+    let sweep = json!({"base": base(4096), "parameter": "contact.gamma", "history": true,
+        "range": {"min": 0.3, "max": 0.9, "points": 5_000}});
     times_out_and_stops(&server, "/impact/sweep", &sweep.to_string(), "sweep");
 }
 
