@@ -40,13 +40,8 @@ pub fn lines(engine: &Engine, jobs: Jobs, bounds: &StreamBounds) -> mpsc::Receiv
     tokio::spawn(async move { solve_jobs(&solver, jobs, sink, Some(window)).await });
     let watch = bounds.start();
     tokio::spawn(async move {
-        while let Some(mut report) = reports.recv().await {
-            let line = AnswerLine {
-                bytes: report.to_line(),
-                held: report.held.take(),
-            };
-            drop(report);
-            match watch.wait(lines_in.send(line)).await {
+        while let Some(report) = reports.recv().await {
+            match watch.wait(lines_in.send(AnswerLine::of(report))).await {
                 Ok(Ok(())) => {}
                 Ok(Err(_)) => return,
                 Err(why) => {

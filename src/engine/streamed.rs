@@ -16,7 +16,7 @@
 
 use super::budget::{Reservation, Window};
 use super::core::{deadline_after, Deadline, Engine};
-use super::jobs::solve_jobs;
+use super::jobs::{solve_jobs, ItemReport};
 use crate::contract::many::BatchItemFailed;
 use crate::contract::Problem;
 use crate::service::ndjson::{line_items, stream_cut, Line, LineSplitter, StreamCut};
@@ -50,6 +50,14 @@ pub struct AnswerLine {
 }
 
 impl AnswerLine {
+    /// The line of `report`, holding what the report held.
+    pub fn of(mut report: ItemReport) -> Self {
+        Self {
+            held: report.held.take(),
+            bytes: report.to_line(),
+        }
+    }
+
     /// A line that holds nothing.
     pub fn unheld(bytes: Vec<u8>) -> Self {
         Self { bytes, held: None }
@@ -352,11 +360,7 @@ impl Dispatcher {
                 tokio::spawn(async move { solve_jobs(&solver, jobs, sink, Some(window)).await });
             while let Some(mut report) = reports.recv().await {
                 report.index += offset;
-                let line = AnswerLine {
-                    bytes: report.to_line(),
-                    held: report.held.take(),
-                };
-                drop(report);
+                let line = AnswerLine::of(report);
                 // A client that stops reading is given until the deadline or the idle
                 // timeout, no longer.
                 match watch.wait(answers.send(line)).await {

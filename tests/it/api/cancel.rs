@@ -9,8 +9,7 @@ use serde_json::{json, Value};
 use std::io::{Read, Write};
 use std::net::{Shutdown, TcpStream};
 use std::process::Child;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, OnceLock};
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 /// The bound: the server's CPU time over one second, from half a second after the
@@ -91,17 +90,22 @@ impl Server {
 
     /// One series of GET /metrics (HTTP/1.0: the body ends with the connection).
     fn metric(&self, series: &str) -> f64 {
-        let mut stream = TcpStream::connect(&self.bind).unwrap();
-        stream
-            .write_all(b"GET /metrics HTTP/1.0\r\nhost: test\r\n\r\n")
-            .unwrap();
-        let mut text = String::new();
-        stream.read_to_string(&mut text).unwrap();
-        metric_in(&text, series)
+        Self::metric_at(&self.bind)(series)
     }
 
     /// Waits until `series` reads `value`; how long that took. Panics after `limit`.
     #[track_caller]
+    fn wait_for_at_least(&self, series: &str, value: f64, limit: Duration) {
+        let start = Instant::now();
+        while self.metric(series) < value {
+            assert!(
+                start.elapsed() < limit,
+                "{series} below {value} after {limit:?}"
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
     fn wait_for(&self, series: &str, value: f64, limit: Duration) -> Duration {
         let start = Instant::now();
         loop {
@@ -244,40 +248,33 @@ fn a_fit_under_a_short_request_timeout_answers_its_best_point_not_408() {
     server.assert_quiet_after(Instant::now(), "fit answered at its deadline");
 }
 
-/// Sends `body` to `path` with the client waiting for its 408; checks the work held a permit
-/// before it, gave it back after and the CPU went quiet.
-fn times_out_and_stops(server: &Server, path: &str, body: &str, what: &str) {
-    let seen = Arc::new(AtomicBool::new(false));
-    let done = Arc::new(AtomicBool::new(false));
-    let watcher = {
-        let (seen, done) = (seen.clone(), done.clone());
-        let bind = server.bind.clone();
-        std::thread::spawn(move || {
-            let probe = Server::metric_at(&bind);
-            while !done.load(Ordering::Relaxed) {
-                if probe(PERMITS) > 0.0 {
-                    seen.store(true, Ordering::Relaxed);
-                }
-                std::thread::sleep(Duration::from_millis(5));
-            }
-        })
-    };
-    let sent = Instant::now();
-    let (status, answer) = answer(server.post(path, body));
-    let ended = Instant::now();
-    done.store(true, Ordering::Relaxed);
-    watcher.join().unwrap();
-    assert_eq!(status, 408, "{what}: {}", String::from_utf8_lossy(&answer));
-    assert!(seen.load(Ordering::Relaxed), "{what}: never held a permit");
+/// Sends `body` to `path`, waits until its work holds a solver permit, then goes away; checks
+/// that the permits come back, the CPU goes quiet and (almost) no solve runs after. The client
+/// leaving drops the request's future exactly as the guard's timeout does for a 408.
+fn stops_when_its_client_leaves(server: &Server, path: &str, body: &str, what: &str) {
+    let runs_before = server.metric(RUNS);
+    let client = server.post(path, body);
+    server.wait_for_at_least(PERMITS, 1.0, Duration::from_secs(30));
+    let left = go_away(client);
     let runs = server.metric(RUNS);
     let back = server.wait_for(PERMITS, 0.0, PERMIT_BACK);
-    server.assert_quiet_after(ended, what);
+    server.assert_quiet_after(left, what);
     let more = server.metric(RUNS) - runs;
     eprintln!(
-        "{what}: 408 after {:.0?}, permits back {back:.0?} later, {more} solves after the 408",
-        ended - sent
+        "{what}: {} solves before the client left, permits back {back:.0?} after, {more} solves after",
+        runs - runs_before
     );
-    assert!(more <= 64.0, "{what}: {more} solves after the 408");
+    assert!(more <= 64.0, "{what}: {more} solves after the client left");
+}
+
+/// Sends `body` to `path` and waits for its 408; checks the permits come back and the CPU goes
+/// quiet after it, whatever stage the work had reached.
+fn stops_at_its_408(server: &Server, path: &str, body: &str, what: &str) {
+    let (status, answer) = answer(server.post(path, body));
+    let ended = Instant::now();
+    assert_eq!(status, 408, "{what}: {}", String::from_utf8_lossy(&answer));
+    server.wait_for(PERMITS, 0.0, PERMIT_BACK);
+    server.assert_quiet_after(ended, what);
 }
 
 impl Server {
@@ -303,34 +300,34 @@ fn base(samples: u64) -> Value {
 }
 
 #[test]
-fn an_uncertainty_and_a_sweep_that_time_out_stop_and_give_their_permits_back() {
+fn an_uncertainty_and_a_sweep_stop_when_their_request_ends() {
     // Answers this large are refused before solving unless the answer limits allow them.
-    // A 1 s timeout against seconds of solving: the parse and validation before the first
-    // solve stay far inside it on a loaded machine.
-    let server = Server::start(
-        1000,
-        &[
-            ("HEAD_IMPACT_LIMITS__MAX_SWEEP_POINTS", "50000"),
-            ("HEAD_IMPACT_LIMITS__MAX_UNCERTAINTY_SAMPLES", "200000"),
-            ("HEAD_IMPACT_LIMITS__MAX_ANSWER_BYTES", "2147483648"),
-            ("HEAD_IMPACT_SERVER__ANSWER_MEMORY_BYTES", "4294967296"),
-        ],
-    );
+    let limits = [
+        ("HEAD_IMPACT_LIMITS__MAX_SWEEP_POINTS", "50000"),
+        ("HEAD_IMPACT_LIMITS__MAX_UNCERTAINTY_SAMPLES", "200000"),
+        ("HEAD_IMPACT_LIMITS__MAX_ANSWER_BYTES", "2147483648"),
+        ("HEAD_IMPACT_SERVER__ANSWER_MEMORY_BYTES", "4294967296"),
+    ];
     // 200,000 samples (an uncertainty solve computes the figures, not the history: about
     // 0.05 ms each): seconds of work on two cores.
     let uncertainty = json!({"base": base(4096), "samples": 200_000, "seed": 11,
-        "vary": {"contact.gamma": {"uniform": {"min": 0.3, "max": 0.9}}}});
-    times_out_and_stops(
+        "vary": {"contact.gamma": {"uniform": {"min": 0.3, "max": 0.9}}}})
+    .to_string();
+    // 5,000 points whose 4096-sample histories are asked for: seconds of solving.
+    let sweep = json!({"base": base(4096), "parameter": "contact.gamma", "history": true,
+        "range": {"min": 0.3, "max": 0.9, "points": 5_000}})
+    .to_string();
+    let server = Server::start(60_000, &limits);
+    stops_when_its_client_leaves(&server, "/impact/uncertainty", &uncertainty, "uncertainty");
+    stops_when_its_client_leaves(&server, "/impact/sweep", &sweep, "sweep");
+    let server = Server::start(500, &limits);
+    stops_at_its_408(
         &server,
         "/impact/uncertainty",
-        &uncertainty.to_string(),
-        "uncertainty",
+        &uncertainty,
+        "uncertainty, 408",
     );
-    // 5,000 points whose 4096-sample histories are asked for: seconds of solving, little to
-    // validate.
-    let sweep = json!({"base": base(4096), "parameter": "contact.gamma", "history": true,
-        "range": {"min": 0.3, "max": 0.9, "points": 5_000}});
-    times_out_and_stops(&server, "/impact/sweep", &sweep.to_string(), "sweep");
+    stops_at_its_408(&server, "/impact/sweep", &sweep, "sweep, 408");
 }
 
 #[test]
