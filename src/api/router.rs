@@ -74,8 +74,8 @@ fn with_middleware(router: Router, state: AppState) -> Router {
         ))
         // The batch stream is not compressed: an encoder would hold its lines back. Nor are
         // answers over server.compression_max_bytes: gzip runs on the async workers that
-        // answer every request, and at about 100 MB/s a 2.6 MB history would hold one of
-        // them for tens of milliseconds.
+        // answer every request, and a large answer would hold one of them for the whole of
+        // its compression.
         .layer(
             CompressionLayer::new().compress_when(
                 DefaultPredicate::new()

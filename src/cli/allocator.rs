@@ -4,9 +4,9 @@
 //! returned to the system when freed; but each time such a block is freed it raises the
 //! threshold to that block's size (up to 32 MiB), after which answers of 65,536 samples
 //! (2.6 MB) come from the per-thread heap arenas, which keep what they once held. A fixed
-//! threshold turns that adjustment off. `scripts/attack-test.py 10` (four streams of
-//! 65,536-sample lines): peak RSS 257 MiB and 112 MiB three seconds after, against 194 and 46
-//! MiB with the threshold fixed (`docs/hardening.md`). glibc reads its tunables only when a
+//! threshold turns that adjustment off. `scripts/attack-test.sh 10` (four streams of
+//! 65,536-sample lines), medians of three runs: peak RSS 88 MiB and 66 MiB three seconds after
+//! with glibc's default, against 75 and 46 MiB with the threshold fixed (`docs/hardening.md`). glibc reads its tunables only when a
 //! process starts, so the command re-executes itself once with
 //! `GLIBC_TUNABLES=glibc.malloc.mmap_threshold=131072` (added to any tunables already set;
 //! an explicit `glibc.malloc.mmap_threshold` is left as it is).

@@ -79,7 +79,8 @@ impl Budget {
     }
 
     /// Bytes free now.
-    pub fn free_bytes(&self) -> usize {
+    #[cfg(test)]
+    fn free_bytes(&self) -> usize {
         self.units.available_permits() * UNIT
     }
 
