@@ -94,8 +94,9 @@ fn main() {
         if bin.len() >= PER_DECADE {
             continue;
         }
-        let derived = scenario.derived();
+        let derived = scenario.dynamics();
         let contact = scenario.contact();
+        let (v1, v2) = scenario.velocities();
         let times: Vec<f64> = (0..10)
             .map(|k| contact_duration * (0.05 + 0.1 * k as f64))
             .collect();
@@ -103,9 +104,9 @@ fn main() {
             "request": body,
             "lip_distance": distance,
             "transform": {
-                "b1": derived.head.wave_damping_rate, "b2": derived.impactor.wave_damping_rate,
+                "b1": derived.head.damping_rate, "b2": derived.impactor.damping_rate,
                 "w1": derived.head.omega0_squared, "w2": derived.impactor.omega0_squared,
-                "v1": scenario.head().velocity(), "v2": scenario.impactor().velocity(),
+                "v1": v1, "v2": v2,
                 "e0": contact.e0(), "gamma": contact.gamma(), "tau_eps": contact.tau_eps(),
                 "tau_sigma": derived.tau_sigma,
             },

@@ -49,13 +49,14 @@ fn main() {
         writeln!(batch, "{body}").expect("write");
         let case = ImpactRequest::validate(&body, &contract.validator).expect("valid");
         let scenario = case.scenario();
-        let derived = scenario.derived();
+        let derived = scenario.dynamics();
         let contact = scenario.contact();
+        let (v1, v2) = scenario.velocities();
         let (time, force) = forces(&case);
         peer.push(serde_json::json!({
-            "b1": derived.head.wave_damping_rate, "b2": derived.impactor.wave_damping_rate,
+            "b1": derived.head.damping_rate, "b2": derived.impactor.damping_rate,
             "w1": derived.head.omega0_squared, "w2": derived.impactor.omega0_squared,
-            "v1": scenario.head().velocity(), "v2": scenario.impactor().velocity(),
+            "v1": v1, "v2": v2,
             "e0": contact.e0(), "gamma": contact.gamma(), "tau_eps": contact.tau_eps(),
             "tau_sigma": derived.tau_sigma, "time": time, "force": force,
         }));

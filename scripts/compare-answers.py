@@ -8,8 +8,10 @@ near-lip cases (tests/data/near_lip_cases.json) and COUNT random scenarios drawn
 seed (shells 2..15 cm, 1..12 mm thick, 800..8000 kg/m^3, E 0.1..250 GPa; a fifth of the pairs
 equal; contact radius 2..30 % of the smaller shell, E0/E_inf 0.02..1, gamma mostly 0.1..0.95
 with some near 1 and some equal to 1, tau_eps 1e-9..1e-3 s; 64 samples each). Runs
-`BINARY batch` of each build on it and prints how many answers are byte for byte the same,
-which scenarios changed status (answered against refused), and the largest change of each
+`BINARY batch` of each build on it and prints the members that only the new answers have
+(compared without them), how many answers are otherwise the same (as JSON: every number's
+shortest round-trip text), which scenarios changed status (answered against refused), and the
+largest change of each
 figure: relative for the peak, its time, the duration and the impulse, relative to the peak for
 the forces. Only the standard library; a pure function of the two binaries.
 """
@@ -84,7 +86,7 @@ def main():
             for request in scenarios(count):
                 out.write(json.dumps(request) + "\n")
         old, new = answers(sys.argv[1], batch), answers(sys.argv[2], batch)
-    same, status, worst = 0, [], {}
+    same, status, worst, added = 0, [], {}, {}
 
     def note(figure, change, index):
         if change > worst.get(figure, (0.0, None))[0]:
@@ -92,6 +94,12 @@ def main():
 
     for index, before in old.items():
         after = new[index]
+        if before.get("result") is not None and after.get("result") is not None:
+            extra = set(after["result"]) - set(before["result"])
+            for key in extra:
+                added[key] = added.get(key, 0) + 1
+            result = {k: v for k, v in after["result"].items() if k not in extra}
+            after = dict(after, result=result)
         if json.dumps(before, sort_keys=True) == json.dumps(after, sort_keys=True):
             same += 1
             continue
@@ -106,7 +114,9 @@ def main():
                 note(figure, abs(a[figure] - b[figure]) / abs(a[figure]), index)
         forces = zip(a["history"]["force"], b["history"]["force"])
         note("force / peak", max(abs(x - y) for x, y in forces) / a["peak_force"], index)
-    print(f"{same} of {len(old)} answers byte for byte the same")
+    for key, n in sorted(added.items()):
+        print(f"member only in the new answers: {key} ({n} answers)")
+    print(f"{same} of {len(old)} answers otherwise the same")
     print(f"status changed (answered against refused): {status or 'none'}")
     for figure, (change, index) in worst.items():
         print(f"largest change of {figure}: {change:.2e} (scenario {index})")

@@ -22,22 +22,78 @@ pub struct ImpactResponse {
     #[schema(example = 0.015834818303195834)]
     pub impulse: f64,
     /// How far in time the end of the contact was sought (s): 200 / sqrt(Omega_inf1^2 +
-    /// Omega_inf2^2), about 30 periods of the contact oscillation.
+    /// Omega_inf2^2) (200 / sqrt(e_inf / m_r) for the rigid model), about 30 periods of the
+    /// contact oscillation.
     #[schema(example = 1.4543e-4)]
     pub horizon: f64,
     /// The force history at the requested times; F = 0 after the contact ends.
     pub history: History,
-    /// Derived physical quantities of the two bodies and the contact.
-    pub derived: DerivedResponse,
+    /// Derived physical quantities of the two bodies and the contact, by model.
+    pub derived: ModelDerivedResponse,
     /// Every pole of the Laplace-transformed contact force on the principal sheet
     /// (|arg p| < pi), removable zeros excluded (1/s).
     pub poles: Vec<ComplexNumber>,
-    /// Injury-relevant figures of this contact pulse (shock-interaction stage only).
+    /// Injury-relevant figures of this contact pulse: of the shock stage in the `shells`
+    /// model, of the whole impact in the `rigid` model.
     pub severity: ImpactSeverity,
     /// Present when the request says `"sensitivities": true`: how each figure moves with
     /// each numeric request field.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensitivities: Option<Sensitivities>,
+    /// The `rigid` model's bodies after they separate; absent for the `shells` model and when
+    /// the contact does not end within the horizon.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub separation: Option<Separation>,
+    /// What the answer means and inputs that look like mistakes, each with a code; an answer
+    /// with warnings is still a full answer.
+    #[serde(default)]
+    pub warnings: Vec<Warning>,
+}
+
+/// The bodies of the `rigid` model after the contact ends (M1 dv1 = -M2 dv2 = impulse).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Separation {
+    /// Coefficient of restitution e = (v1 - v2) / (V02 - V01), dimensionless (1): 1 for the
+    /// spring e0 = e_inf, below 1 for a contact that dissipates. Range: >= 0.
+    #[schema(example = 0.62)]
+    pub restitution: f64,
+    /// The head's velocity after separation, V01 + impulse / M1 (m/s).
+    #[schema(example = 4.3)]
+    pub head_velocity: f64,
+    /// The impactor's velocity after separation, V02 - impulse / M2 (m/s).
+    #[schema(example = 1.2)]
+    pub impactor_velocity: f64,
+}
+
+/// What a warning is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum WarningCode {
+    /// The `shells` model's figures are those of the shock stage (the contact domains,
+    /// microseconds), not of the whole impact.
+    ShockStageOnly,
+    /// The contact does not end within the horizon: the figures are over [0, horizon].
+    ContactNotEnded,
+    /// A closing speed above 30 m/s: a speed in km/h given as m/s?
+    VelocityUnits,
+    /// A Young's modulus below 1e6 Pa: a modulus in GPa or MPa given as Pa?
+    YoungsModulusUnits,
+    /// A shell thicker than half its radius, outside the thin-shell theory of the model.
+    ThickShell,
+    /// A rigid head mass outside 1 to 20 kg: a mass in grams, or of the whole body?
+    HeadMassUnits,
+}
+
+/// A non-fatal remark on an answer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Warning {
+    /// What the warning is about (no unit).
+    pub code: WarningCode,
+    /// The request field it concerns, if one (`impactor.velocity`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub field: Option<String>,
+    /// The warning in words (no unit).
+    pub message: String,
 }
 
 /// Most bytes of one history number in JSON with its comma (`-2.2250738585072014e-308,`).
@@ -166,6 +222,50 @@ pub struct DerivedResponse {
     /// Retardation time tau_sigma = tau_eps (e_inf / e0)^(1/gamma) (s).
     #[schema(example = 1.2301564096970038e-6)]
     pub tau_sigma: f64,
+}
+
+/// Derived quantities of the `rigid` model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct RigidDerivedResponse {
+    /// Reduced mass m_r = M1 M2 / (M1 + M2) (kg).
+    #[schema(example = 2.368)]
+    pub reduced_mass: f64,
+    /// Angular frequency of the relaxed contact, sqrt(e0 / m_r) (rad/s).
+    #[schema(example = 205.5)]
+    pub relaxed_frequency: f64,
+    /// Angular frequency of the unrelaxed contact, sqrt(e_inf / m_r) (rad/s).
+    #[schema(example = 410.9)]
+    pub unrelaxed_frequency: f64,
+    /// Retardation time tau_sigma = tau_eps (e_inf / e0)^(1/gamma) (s).
+    #[schema(example = 0.0016)]
+    pub tau_sigma: f64,
+}
+
+/// Derived quantities of the scenario: the shells' (wave speeds, contact domains) or the rigid
+/// bodies' (reduced mass, natural frequencies).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(untagged)]
+pub enum ModelDerivedResponse {
+    /// The `shells` model.
+    Shells(DerivedResponse),
+    /// The `rigid` model.
+    Rigid(RigidDerivedResponse),
+}
+
+impl From<crate::domain::ModelDerived> for ModelDerivedResponse {
+    fn from(d: crate::domain::ModelDerived) -> Self {
+        match d {
+            crate::domain::ModelDerived::Shells(d) => ModelDerivedResponse::Shells(d.into()),
+            crate::domain::ModelDerived::Rigid(d) => {
+                ModelDerivedResponse::Rigid(RigidDerivedResponse {
+                    reduced_mass: d.reduced_mass,
+                    relaxed_frequency: d.relaxed_frequency,
+                    unrelaxed_frequency: d.unrelaxed_frequency,
+                    tau_sigma: d.tau_sigma,
+                })
+            }
+        }
+    }
 }
 
 impl From<crate::domain::BodyDerived> for BodyDerivedResponse {
@@ -324,19 +424,22 @@ pub struct AntipodeArrivalResponse {
 /// figures describe that stage, not the whole motion of the head.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct ImpactSeverity {
-    /// The head mass used (kg): the request's `head_mass`, 4.5 by default. Range: > 0.
+    /// The head mass used (kg): the request's `head_mass` (4.5 by default) in the `shells`
+    /// model, `head.mass` in the `rigid` model. Range: > 0.
     #[schema(exclusive_minimum = 0.0, example = 4.5)]
     pub head_mass: f64,
     /// Peak force over the contact-disk area, peak_force / (pi r0^2) (Pa). Range: >= 0.
     #[schema(minimum = 0.0, example = 23502736.4)]
     pub peak_contact_pressure: f64,
     /// Criteria of the rigid-head acceleration a = F(t) / head_mass during the contact,
-    /// computed on the continuous solution F(t) (not only on the output samples). HIC of
-    /// this microsecond pulse describes the shock stage, not the whole head motion.
+    /// computed on the continuous solution F(t) (not only on the output samples). In the
+    /// `shells` model the pulse lasts microseconds and its HIC describes the shock stage, not
+    /// the whole head motion; in the `rigid` model it is the whole impact's.
     pub rigid_head_acceleration: CriteriaResponse,
     /// When the head's wave fronts reach the point opposite the contact, where the paper
-    /// expects them to focus (contre-coup).
-    pub antipode_arrival: AntipodeArrivalResponse,
+    /// expects them to focus (contre-coup); `shells` model only (rigid bodies carry no waves).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub antipode_arrival: Option<AntipodeArrivalResponse>,
     /// Velocity change of the head as a rigid body during the contact, impulse / head_mass
     /// (m/s). Range: >= 0 for an impact that pushes the head.
     #[schema(example = 0.0035188)]
@@ -403,11 +506,11 @@ impl ImpactSeverity {
             ("severity.head_velocity_change", self.head_velocity_change),
             (
                 "severity.antipode_arrival.longitudinal",
-                self.antipode_arrival.longitudinal,
+                self.antipode_arrival.map_or(0.0, |a| a.longitudinal),
             ),
             (
                 "severity.antipode_arrival.transverse",
-                self.antipode_arrival.transverse,
+                self.antipode_arrival.map_or(0.0, |a| a.transverse),
             ),
             ("severity.rigid_head_acceleration.gsi", a.gsi),
             (

@@ -12,6 +12,16 @@ pub(crate) fn numeric_fields(validator: &Validator) -> Vec<(String, String)> {
         .collect()
 }
 
+/// The property names of component `name`, in the order of its schema.
+pub(crate) fn property_names(validator: &Validator, name: &str) -> Vec<String> {
+    validator
+        .component(name)
+        .get("properties")
+        .and_then(Value::as_object)
+        .map(|p| p.keys().cloned().collect())
+        .unwrap_or_default()
+}
+
 /// A numeric field of an /impact request as its schema states it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NumericField {

@@ -4,7 +4,7 @@
 use super::answer::ImpactResponse;
 use super::check::Validator;
 use super::impact::{in_document_order, touches, ContactParameters};
-use super::impact::{ImpactRequest, ShellParameters};
+use super::impact::{BodyParameters, ImpactRequest, ModelName};
 use super::request::{parse_with, RequestError};
 use crate::domain::{Field, FieldError, ImpactCase, Num};
 use serde::{Deserialize, Serialize};
@@ -63,10 +63,13 @@ impl FitField {
     "measured": {"csv": "time,force\n0,0\n2e-7,3150\n4e-7,5900\n6e-7,8000\n8e-7,9400\n1e-6,10300\n1.2e-6,10600\n1.4e-6,10200\n1.6e-6,9100\n1.8e-6,7300\n2e-6,4900\n2.2e-6,2100\n"}
 }))]
 pub struct FitRequest {
+    /// Which model (no unit): `shells` (default) or `rigid`, as in POST /impact.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelName>,
     /// Body 1, the head, as in POST /impact.
-    pub head: ShellParameters,
+    pub head: BodyParameters,
     /// Body 2, the impactor, as in POST /impact.
-    pub impactor: ShellParameters,
+    pub impactor: BodyParameters,
     /// The contact law: the fixed fields' values, and the fitted fields' starting points.
     pub contact: FitContact,
     /// The contact fields to fit, each once. Range: 1 to 5 of `radius`, `e0`, `e_inf`,
@@ -290,6 +293,14 @@ impl FitRequest {
                             format!("fit[{i}]"),
                             format!("{} is named twice", field.name()),
                         ));
+                    } else if field == FitField::Radius
+                        && value.get("model").and_then(Value::as_str) == Some("rigid")
+                    {
+                        errors.push(FieldError::new(
+                            format!("fit[{i}]"),
+                            "radius cannot be fitted in the rigid model: the contact radius \
+                             enters only the contact pressure, not the force",
+                        ));
                     } else {
                         fit.push(field);
                     }
@@ -339,7 +350,7 @@ impl FitRequest {
             }
         }
         let mut impact = Map::new();
-        for name in ["head", "impactor"] {
+        for name in ["model", "head", "impactor"] {
             if let Some(body) = value.get(name) {
                 impact.insert(name.to_owned(), body.clone());
             }

@@ -5,20 +5,27 @@
 //! Turning a request into the domain's [`ImpactCase`] adds the rules that span fields
 //! (thickness < radius, e0 <= e_inf, the bodies approach, the contact disk fits on both
 //! shells), each reported beside the field errors whenever the fields it involves are valid.
+//!
+//! `model` chooses the form of both bodies (a shell, or a rigid body of a mass): the schema
+//! admits either form (`oneOf`), and the model says which one a request must use, so a field of
+//! the other form is an error naming it and a missing field of the model's form is one too.
 
 use super::check::Validator;
 use super::request::Request;
-use crate::domain::{Contact, FieldError, HeadMass, ImpactCase, OutputSpec, Scenario, Shell};
+use crate::domain::{
+    Bodies, Contact, FieldError, HeadMass, ImpactCase, Model, OutputSpec, RigidBody, Scenario,
+    Shell,
+};
 use serde::{Deserialize, Deserializer, Serialize};
 use serde_json::Value;
 use utoipa::openapi::schema::{ObjectBuilder, SchemaType, Type};
 use utoipa::openapi::{RefOr, Schema};
 use utoipa::ToSchema;
 
-/// A POST /impact request: the head (body 1), the impactor (body 2), the contact law between
-/// them and, optionally, which times the force history is reported at and the head mass. SI
-/// units throughout. Unknown fields are rejected (422) so that a misspelt key is never
-/// silently ignored.
+/// A POST /impact request: the model, the head (body 1), the impactor (body 2), the contact
+/// law between them and, optionally, which times the force history is reported at and the
+/// head mass. SI units throughout. Unknown fields are rejected (422) so that a misspelt key is
+/// never silently ignored.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 #[schema(example = json!({
@@ -35,11 +42,19 @@ use utoipa::ToSchema;
     }
 }))]
 pub struct ImpactRequest {
-    /// Body 1, the head (a thin spherical shell), struck at t = 0.
-    pub head: ShellParameters,
-    /// Body 2, the impactor (a thin spherical shell); it must move faster along the line of
+    /// Which model of the impact answers (no unit): `shells` (default), the paper's two
+    /// spherical shells and the waves they radiate, whose pulse is the shock stage
+    /// (microseconds); or `rigid`, the head and the impactor as rigid bodies of masses
+    /// `head.mass` and `impactor.mass` with the same contact law, whose pulse is the whole
+    /// impact (milliseconds). Part of the cache key.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelName>,
+    /// Body 1, the head, struck at t = 0: a thin spherical shell (`shells`) or a rigid body
+    /// (`rigid`).
+    pub head: BodyParameters,
+    /// Body 2, the impactor, in the form of the head; it must move faster along the line of
     /// centres than the head (`impactor.velocity > head.velocity`) so that the bodies approach.
-    pub impactor: ShellParameters,
+    pub impactor: BodyParameters,
     /// The fractional standard linear solid of the contact disk between the bodies.
     pub contact: ContactParameters,
     /// Which times the force history is reported at. Absent or null: 256 equally spaced times
@@ -47,8 +62,9 @@ pub struct ImpactRequest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub output: Option<Output>,
     /// Mass of the head as a rigid body, in kilograms (kg), for the `severity` block
-    /// (a = F / head_mass). Range: finite, > 0. Default 4.5, the 50th-percentile adult head.
-    /// Part of the cache key.
+    /// (a = F / head_mass) of the `shells` model. Range: finite, > 0. Default 4.5, the
+    /// 50th-percentile adult head. Part of the cache key. Not taken by the `rigid` model, whose
+    /// head mass is `head.mass`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(exclusive_minimum = 0.0, example = 4.5)]
     pub head_mass: Option<f64>,
@@ -60,9 +76,9 @@ pub struct ImpactRequest {
     pub sensitivities: Option<bool>,
 }
 
-/// A POST /roots request, and the scenario of POST /root-locus: head, impactor and contact,
-/// without `output` and `head_mass` (which would mean nothing there and are rejected, 422).
-/// SI units throughout.
+/// A POST /roots request, and the scenario of POST /root-locus: model, head, impactor and
+/// contact, without `output` and `head_mass` (which would mean nothing there and are rejected,
+/// 422). SI units throughout.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 #[schema(example = json!({
@@ -79,12 +95,69 @@ pub struct ImpactRequest {
     }
 }))]
 pub struct ScenarioRequest {
-    /// Body 1, the head (a thin spherical shell).
-    pub head: ShellParameters,
-    /// Body 2, the impactor; `impactor.velocity > head.velocity`.
-    pub impactor: ShellParameters,
+    /// Which model (no unit): `shells` (default) or `rigid`, as in POST /impact.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelName>,
+    /// Body 1, the head: a shell (`shells`) or a rigid body (`rigid`).
+    pub head: BodyParameters,
+    /// Body 2, the impactor, in the form of the head; `impactor.velocity > head.velocity`.
+    pub impactor: BodyParameters,
     /// The fractional standard linear solid of the contact disk.
     pub contact: ContactParameters,
+}
+
+/// The model of the impact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum ModelName {
+    /// Two thin spherical shells, their contact domains and the waves they radiate (the shock
+    /// stage).
+    Shells,
+    /// Two rigid bodies of their whole masses (the whole impact).
+    Rigid,
+}
+
+impl ModelName {
+    /// The domain's model.
+    pub fn model(self) -> Model {
+        match self {
+            ModelName::Shells => Model::Shells,
+            ModelName::Rigid => Model::Rigid,
+        }
+    }
+
+    /// The name of a domain model.
+    pub fn of(model: Model) -> Self {
+        match model {
+            Model::Shells => ModelName::Shells,
+            Model::Rigid => ModelName::Rigid,
+        }
+    }
+}
+
+/// A body: a shell (the `shells` model) or a rigid body (the `rigid` model). The request's
+/// `model` says which form both bodies take.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(untagged)]
+pub enum BodyParameters {
+    /// A thin spherical shell.
+    Shell(ShellParameters),
+    /// A rigid body.
+    Rigid(RigidBodyParameters),
+}
+
+/// The head or the impactor as a rigid body (the `rigid` model).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RigidBodyParameters {
+    /// Mass M of the whole body, in kilograms (kg). Range: M > 0. The head of a 50th-percentile
+    /// adult is about 4.5 kg.
+    #[schema(exclusive_minimum = 0.0, example = 4.5)]
+    pub mass: f64,
+    /// Initial velocity V0 along the line of centres, in metres per second (m/s). Range: any
+    /// finite number, with impactor.velocity > head.velocity.
+    #[schema(example = 0.0)]
+    pub velocity: f64,
 }
 
 /// One thin spherical shell (the head or the impactor). The example values are the head of the
@@ -325,13 +398,82 @@ impl ContactParameters {
     }
 }
 
-/// The scenario of a value whose `head`, `impactor` and `contact` members the schema check
-/// judged (`errors`, paths under `prefix`): each body and the contact are built when their own
-/// fields are valid, and the rules between them are checked when the parts they involve are,
-/// so every cross-field fault comes in the same answer as the field errors.
+/// The component of a body's form in `model`, and the other form's.
+fn forms(model: Model) -> (&'static str, &'static str) {
+    match model {
+        Model::Shells => ("ShellParameters", "RigidBodyParameters"),
+        Model::Rigid => ("RigidBodyParameters", "ShellParameters"),
+    }
+}
+
+/// The model a value names (`model`), the default when absent; `None` when `model` is invalid
+/// (the schema check has said why).
+fn model_of(value: &Value) -> Option<Model> {
+    match value.get("model") {
+        None | Some(Value::Null) => Some(Model::Shells),
+        Some(Value::String(name)) => Model::from_name(name),
+        Some(_) => None,
+    }
+}
+
+/// The faults of a body object against the form its model takes: the oneOf of the schema with
+/// the model as its discriminator. A member of the other form is named as such.
+fn body_form_errors(
+    validator: &Validator,
+    model: Model,
+    member: &Value,
+    path: &str,
+) -> Vec<FieldError> {
+    let (own, other) = forms(model);
+    let other_model = match model {
+        Model::Shells => Model::Rigid,
+        Model::Rigid => Model::Shells,
+    };
+    let other_names = super::fields::property_names(validator, other);
+    let own_names = super::fields::property_names(validator, own);
+    validator
+        .check(own, member, path)
+        .into_iter()
+        .map(|e| {
+            let name = e
+                .field
+                .strip_prefix(path)
+                .map(|r| r.trim_start_matches('.'));
+            match name {
+                Some(name)
+                    if e.message.starts_with("unknown field")
+                        && other_names.iter().any(|n| n == name) =>
+                {
+                    let hint = match model {
+                        Model::Shells => " (say \"model\": \"rigid\" for a rigid body)",
+                        Model::Rigid => "",
+                    };
+                    FieldError::new(
+                        e.field,
+                        format!(
+                            "is a field of the {} model, not of the {} model, whose {path} \
+                             takes {}{hint}",
+                            other_model.name(),
+                            model.name(),
+                            own_names.join(", ")
+                        ),
+                    )
+                }
+                _ => e,
+            }
+        })
+        .collect()
+}
+
+/// The scenario of a value whose `model`, `head`, `impactor` and `contact` members the schema
+/// check judged (`errors`, paths under `prefix`): the bodies are judged again against the form
+/// the model takes, each body and the contact are built when their own fields are valid, and
+/// the rules between them are checked when the parts they involve are, so every cross-field
+/// fault comes in the same answer as the field errors.
 pub(crate) fn scenario_of(
     value: &Value,
     prefix: &str,
+    validator: &Validator,
     errors: &mut Vec<FieldError>,
 ) -> Option<Scenario> {
     let path = |name: &str| {
@@ -341,6 +483,17 @@ pub(crate) fn scenario_of(
             format!("{prefix}.{name}")
         }
     };
+    let model = model_of(value);
+    // The model is the discriminator of the bodies' oneOf.
+    if let Some(model) = model {
+        for name in ["head", "impactor"] {
+            if let Some(member @ Value::Object(_)) = value.get(name) {
+                let at = path(name);
+                errors.retain(|e| !touches(std::slice::from_ref(e), &at));
+                errors.extend(body_form_errors(validator, model, member, &at));
+            }
+        }
+    }
     let part = |name: &str, errors: &mut Vec<FieldError>| {
         let at = path(name);
         let whole = if prefix.is_empty() {
@@ -353,20 +506,21 @@ pub(crate) fn scenario_of(
         }
         value.get(name)
     };
-    let shell = |name: &str, member: Option<&Value>, errors: &mut Vec<FieldError>| {
-        let parameters: ShellParameters = typed(member?, &path(name))
-            .map_err(|e| errors.push(e))
-            .ok()?;
-        parameters
-            .to_shell(&path(name))
-            .map_err(|e| errors.extend(e))
-            .ok()
-    };
     let head_value = part("head", errors);
     let impactor_value = part("impactor", errors);
     let contact_value = part("contact", errors);
-    let head = shell("head", head_value, errors);
-    let impactor = shell("impactor", impactor_value, errors);
+    let model = model?;
+    let body = |name: &str, member: Option<&Value>, errors: &mut Vec<FieldError>| {
+        let parameters: BodyParameters = typed(member?, &path(name))
+            .map_err(|e| errors.push(e))
+            .ok()?;
+        parameters
+            .to_body(&path(name))
+            .map_err(|e| errors.extend(e))
+            .ok()
+    };
+    let head = body("head", head_value, errors);
+    let impactor = body("impactor", impactor_value, errors);
     let contact = contact_value.and_then(|member| {
         let parameters: ContactParameters = typed(member, &path("contact"))
             .map_err(|e| errors.push(e))
@@ -374,25 +528,76 @@ pub(crate) fn scenario_of(
         parameters.to_contact().map_err(|e| errors.extend(e)).ok()
     });
     let prefixed = |e: FieldError| FieldError::new(path(&e.field), e.message);
-    match (head, impactor, contact) {
-        (Some(head), Some(impactor), Some(contact)) => {
-            match Scenario::new(head, impactor, contact) {
-                Ok(scenario) => Some(scenario),
-                Err(more) => {
-                    errors.extend(more.into_iter().map(prefixed));
-                    None
-                }
-            }
+    let built = match (head, impactor, contact) {
+        (Some(Body::Shell(head)), Some(Body::Shell(impactor)), Some(contact)) => {
+            Scenario::new(head, impactor, contact)
         }
-        (Some(head), Some(impactor), None) => {
+        (Some(Body::Rigid(head)), Some(Body::Rigid(impactor)), Some(contact)) => {
+            Scenario::rigid(head, impactor, contact)
+        }
+        (Some(head), Some(impactor), _) => {
             errors.extend(
-                Scenario::approach_errors(&head, &impactor)
+                Scenario::approach_errors(head.velocity(), impactor.velocity())
                     .into_iter()
                     .map(prefixed),
             );
+            return None;
+        }
+        _ => return None,
+    };
+    match built {
+        Ok(scenario) if scenario.model() == model => Some(scenario),
+        Ok(_) => None,
+        Err(more) => {
+            errors.extend(more.into_iter().map(prefixed));
             None
         }
-        _ => None,
+    }
+}
+
+/// A domain body of either form.
+enum Body {
+    Shell(Shell),
+    Rigid(RigidBody),
+}
+
+impl Body {
+    fn velocity(&self) -> f64 {
+        match self {
+            Body::Shell(shell) => shell.velocity(),
+            Body::Rigid(body) => body.velocity(),
+        }
+    }
+}
+
+impl BodyParameters {
+    /// The domain's body; `prefix` names it in error paths.
+    fn to_body(self, prefix: &str) -> Result<Body, Vec<FieldError>> {
+        match self {
+            BodyParameters::Shell(shell) => shell.to_shell(prefix).map(Body::Shell),
+            BodyParameters::Rigid(body) => {
+                RigidBody::new(prefix, body.mass, body.velocity).map(Body::Rigid)
+            }
+        }
+    }
+
+    /// The parameters of both bodies of a scenario.
+    fn of_scenario(scenario: &Scenario) -> (Self, Self) {
+        match scenario.bodies() {
+            Bodies::Shells { head, impactor } => (
+                BodyParameters::Shell(ShellParameters::of(head)),
+                BodyParameters::Shell(ShellParameters::of(impactor)),
+            ),
+            Bodies::Rigid { head, impactor } => {
+                let of = |b: &RigidBody| {
+                    BodyParameters::Rigid(RigidBodyParameters {
+                        mass: b.mass(),
+                        velocity: b.velocity(),
+                    })
+                };
+                (of(head), of(impactor))
+            }
+        }
     }
 }
 
@@ -404,7 +609,13 @@ impl ImpactRequest {
     /// rules whose fields are valid.
     pub fn validate(value: &Value, validator: &Validator) -> Result<ImpactCase, Vec<FieldError>> {
         let mut errors = validator.check("ImpactRequest", value, "");
-        let scenario = scenario_of(value, "", &mut errors);
+        let scenario = scenario_of(value, "", validator, &mut errors);
+        if model_of(value) == Some(Model::Rigid) && value.get("head_mass").is_some() {
+            errors.push(FieldError::new(
+                "head_mass",
+                "is not taken by the rigid model, whose head mass is head.mass (kg)",
+            ));
+        }
         let (Some(scenario), true) = (scenario, errors.is_empty()) else {
             in_document_order(&mut errors, value);
             return Err(errors);
@@ -448,12 +659,15 @@ impl ImpactRequest {
                 t_end: *t_end,
             }),
         };
+        let (head, impactor) = BodyParameters::of_scenario(scenario);
+        let rigid = scenario.model() == Model::Rigid;
         Self {
-            head: ShellParameters::of(scenario.head()),
-            impactor: ShellParameters::of(scenario.impactor()),
+            model: rigid.then_some(ModelName::Rigid),
+            head,
+            impactor,
             contact: ContactParameters::of(scenario.contact()),
             output: Some(output),
-            head_mass: Some(case.head_mass().kilograms()),
+            head_mass: (!rigid).then(|| case.head_mass().kilograms()),
             sensitivities: case.sensitivities().then_some(true),
         }
     }
@@ -497,7 +711,7 @@ impl ScenarioRequest {
         validator: &Validator,
     ) -> Result<Scenario, Vec<FieldError>> {
         let mut errors = validator.check("ScenarioRequest", value, prefix);
-        let scenario = scenario_of(value, prefix, &mut errors);
+        let scenario = scenario_of(value, prefix, validator, &mut errors);
         match scenario {
             Some(scenario) if errors.is_empty() => Ok(scenario),
             _ => Err(errors),

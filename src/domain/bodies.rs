@@ -1,8 +1,9 @@
-//! The two shells and the contact law between them, each built only through a validating
-//! constructor, so a value of these types is always physically admissible.
+//! The bodies (two shells, or two rigid bodies) and the contact law between them, each built
+//! only through a validating constructor, so a value of these types is always physically
+//! admissible.
 
 use super::error::{FieldError, Num};
-use super::fields::{bound_errors, Field, Part};
+use super::fields::{bound_errors, Field, Model, Part};
 
 /// One thin spherical shell, the head (body 1) or the impactor (body 2). SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,6 +40,7 @@ impl Shell {
         // Both shells have the rows of the head's names and bounds.
         let mut errors = bound_errors(
             prefix,
+            Model::Shells,
             Part::Head,
             &[
                 radius,
@@ -100,6 +102,41 @@ impl Shell {
     }
 }
 
+/// The head (body 1) or the impactor (body 2) as a rigid body, in the model of the whole
+/// impact. SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigidBody {
+    /// Mass M (kg).
+    pub(crate) mass: f64,
+    /// Velocity V0 along the line of centres (m/s).
+    pub(crate) velocity: f64,
+}
+
+impl RigidBody {
+    /// Builds a rigid body; `prefix` names the body in error paths.
+    ///
+    /// # Errors
+    /// One [`FieldError`] per number outside its bound of the field table.
+    pub fn new(prefix: &str, mass: f64, velocity: f64) -> Result<Self, Vec<FieldError>> {
+        // Both bodies have the rows of the head's names and bounds.
+        let errors = bound_errors(prefix, Model::Rigid, Part::Head, &[velocity, mass]);
+        if errors.is_empty() {
+            Ok(Self { mass, velocity })
+        } else {
+            Err(errors)
+        }
+    }
+
+    /// Mass M (kg).
+    pub fn mass(&self) -> f64 {
+        self.mass
+    }
+    /// Initial velocity V0 (m/s).
+    pub fn velocity(&self) -> f64 {
+        self.velocity
+    }
+}
+
 /// The fractional standard linear solid of the contact disk, eq. (31).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Contact {
@@ -131,6 +168,7 @@ impl Contact {
     ) -> Result<Self, Vec<FieldError>> {
         let mut errors = bound_errors(
             "contact",
+            Model::Shells,
             Part::Contact,
             &[radius, e0, e_inf, gamma, tau_eps],
         );

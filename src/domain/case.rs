@@ -2,7 +2,8 @@
 //! equality and hash are the canonical cache key of a request.
 
 use super::error::{FieldError, Num};
-use super::scenario::Scenario;
+use super::fields::Model;
+use super::scenario::{Bodies, Scenario};
 use std::hash::{Hash, Hasher};
 
 /// Which times the force history is reported at.
@@ -92,12 +93,17 @@ impl Default for HeadMass {
 }
 
 impl ImpactCase {
-    /// Joins a scenario and output options, with the default head mass.
+    /// Joins a scenario and output options, with the default head mass (the shells) or the
+    /// head's own mass (the rigid model).
     pub fn new(scenario: Scenario, output: OutputSpec) -> Self {
+        let head_mass = match scenario.bodies() {
+            Bodies::Rigid { head, .. } => HeadMass(head.mass()),
+            Bodies::Shells { .. } => HeadMass::DEFAULT,
+        };
         Self {
             scenario,
             output,
-            head_mass: HeadMass::DEFAULT,
+            head_mass,
             sensitivities: false,
         }
     }
@@ -112,9 +118,13 @@ impl ImpactCase {
     pub fn sensitivities(&self) -> bool {
         self.sensitivities
     }
-    /// The same request with another head mass.
+    /// The same request with another head mass for the severity figures of the shells; a
+    /// rigid scenario's head mass is its head's own, and stays.
     pub fn with_head_mass(self, head_mass: HeadMass) -> Self {
-        Self { head_mass, ..self }
+        match self.scenario.model() {
+            Model::Shells => Self { head_mass, ..self },
+            Model::Rigid => self,
+        }
     }
     /// The head mass of the severity figures.
     pub fn head_mass(&self) -> HeadMass {
@@ -129,7 +139,7 @@ impl ImpactCase {
         &self.output
     }
     /// The canonical key as a stream of words, without allocating: the scenario's numbers (one
-    /// per row of [`super::FIELDS`]), the head mass, then the output options behind a tag (0: grid, 1: times). The same
+    /// per field of its model, behind a tag for the rigid model), the head mass, then the output options behind a tag (0: grid, 1: times). The same
     /// parameter set gives the same words in every process, which is what a cache shared by
     /// several processes (Redis) hashes.
     pub fn key_words(&self) -> impl Iterator<Item = u64> + '_ {
@@ -174,7 +184,21 @@ fn canonical_bits(x: f64) -> u64 {
     }
 }
 
-/// The scenario's numbers as canonical bits, one per row of the field table.
-fn scenario_bits(scenario: &Scenario) -> impl Iterator<Item = u64> {
-    scenario.values().into_iter().map(canonical_bits)
+/// The first key word of a rigid-body scenario (a shells key has none: its keys stay those of
+/// the answers already cached).
+const RIGID_TAG: u64 = 0x5e45_1717_0000_0002;
+
+/// The scenario's numbers as canonical bits, one per field of its model, behind the model's
+/// tag.
+fn scenario_bits(scenario: &Scenario) -> impl Iterator<Item = u64> + '_ {
+    let model = scenario.model();
+    (model == Model::Rigid)
+        .then_some(RIGID_TAG)
+        .into_iter()
+        .chain(
+            model
+                .fields()
+                .iter()
+                .map(|&field| canonical_bits(scenario.get(field).unwrap_or(f64::NAN))),
+        )
 }

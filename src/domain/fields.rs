@@ -1,12 +1,13 @@
-//! The one table of the scenario's numeric fields: each field's JSON path, unit and admissible
-//! range; [`super::Scenario::get`] is its accessor. The cache key ([`super::ImpactCase`]), the
+//! The one table of the scenario's numeric fields: each field's JSON path, unit, admissible
+//! range and the models that take it; [`super::Scenario::get`] is its accessor. The cache key ([`super::ImpactCase`]), the
 //! derivative parameters of the sensitivities, the fit's fields and the field names of the
 //! domain's errors all come from [`FIELDS`], so a new field is one row here, its arm in
 //! `Scenario::get` and the physics that uses it.
 //!
 //! The order of the rows is the order of the cache key's words: head, impactor (radius,
-//! thickness, density, Young's modulus, Poisson's ratio, velocity), then the contact law
-//! (radius, E0, E_inf, gamma, tau_eps).
+//! thickness, density, Young's modulus, Poisson's ratio, velocity, mass), then the contact law
+//! (radius, E0, E_inf, gamma, tau_eps). A model's key has the words of its own fields only
+//! ([`Model::fields`]).
 
 use super::error::{FieldError, Num};
 
@@ -19,18 +20,85 @@ pub enum Field {
     HeadYoungsModulus,
     HeadPoissonRatio,
     HeadVelocity,
+    HeadMass,
     ImpactorRadius,
     ImpactorThickness,
     ImpactorDensity,
     ImpactorYoungsModulus,
     ImpactorPoissonRatio,
     ImpactorVelocity,
+    ImpactorMass,
     ContactRadius,
     ContactE0,
     ContactEInf,
     ContactGamma,
     ContactTauEps,
 }
+
+/// The model of the impact a request chooses (`"model"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Model {
+    /// The paper's model: two spherical shells, their contact domains and the waves they
+    /// radiate (the shock stage, microseconds).
+    #[default]
+    Shells,
+    /// The head and the impactor as rigid bodies of their whole masses, with the same contact
+    /// law and no wave radiation (the whole impact, milliseconds).
+    Rigid,
+}
+
+impl Model {
+    /// Both models, the default first.
+    pub const ALL: [Model; 2] = [Model::Shells, Model::Rigid];
+
+    /// The model's name in a request (`shells`, `rigid`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Shells => "shells",
+            Model::Rigid => "rigid",
+        }
+    }
+
+    /// The model named `name`.
+    pub fn from_name(name: &str) -> Option<Model> {
+        Model::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// The fields a scenario of this model has, in the order of the table.
+    pub fn fields(self) -> &'static [Field] {
+        match self {
+            Model::Shells => &SHELLS_FIELDS,
+            Model::Rigid => &RIGID_FIELDS,
+        }
+    }
+
+    const fn takes(self, row: &FieldSpec) -> bool {
+        match self {
+            Model::Shells => row.models.shells,
+            Model::Rigid => row.models.rigid,
+        }
+    }
+}
+
+/// Which models take a field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Models {
+    pub shells: bool,
+    pub rigid: bool,
+}
+
+const SHELLS: Models = Models {
+    shells: true,
+    rigid: false,
+};
+const RIGID: Models = Models {
+    shells: false,
+    rigid: true,
+};
+const BOTH: Models = Models {
+    shells: true,
+    rigid: true,
+};
 
 /// Which part of the scenario a field belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -122,6 +190,8 @@ pub struct FieldSpec {
     pub unit: &'static str,
     /// Its admissible values on its own.
     pub bound: Bound,
+    /// The models whose scenarios have it.
+    pub models: Models,
 }
 
 /// Poisson's ratio of an isotropic solid lies strictly between -1 and 1/2.
@@ -130,7 +200,7 @@ const POISSON: Bound = Bound::Open(-1.0, 0.5);
 const ORDER: Bound = Bound::LeftOpen(0.0, 1.0);
 
 macro_rules! rows {
-    ($( $field:ident, $part:ident, $name:literal, $path:literal, $unit:literal, $bound:expr; )*) => {
+    ($( $field:ident, $part:ident, $name:literal, $path:literal, $unit:literal, $bound:expr, $models:expr; )*) => {
         /// Every numeric field of a scenario, in the order of the cache key.
         pub const FIELDS: [FieldSpec; [$(Field::$field),*].len()] = [$(
             FieldSpec {
@@ -140,30 +210,65 @@ macro_rules! rows {
                 path: $path,
                 unit: $unit,
                 bound: $bound,
+                models: $models,
             },
         )*];
     };
 }
 
 rows! {
-    HeadRadius, Head, "radius", "head.radius", "m", Bound::Positive;
-    HeadThickness, Head, "thickness", "head.thickness", "m", Bound::Positive;
-    HeadDensity, Head, "density", "head.density", "kg/m^3", Bound::Positive;
-    HeadYoungsModulus, Head, "youngs_modulus", "head.youngs_modulus", "Pa", Bound::Positive;
-    HeadPoissonRatio, Head, "poisson_ratio", "head.poisson_ratio", "1", POISSON;
-    HeadVelocity, Head, "velocity", "head.velocity", "m/s", Bound::Finite;
-    ImpactorRadius, Impactor, "radius", "impactor.radius", "m", Bound::Positive;
-    ImpactorThickness, Impactor, "thickness", "impactor.thickness", "m", Bound::Positive;
-    ImpactorDensity, Impactor, "density", "impactor.density", "kg/m^3", Bound::Positive;
-    ImpactorYoungsModulus, Impactor, "youngs_modulus", "impactor.youngs_modulus", "Pa", Bound::Positive;
-    ImpactorPoissonRatio, Impactor, "poisson_ratio", "impactor.poisson_ratio", "1", POISSON;
-    ImpactorVelocity, Impactor, "velocity", "impactor.velocity", "m/s", Bound::Finite;
-    ContactRadius, Contact, "radius", "contact.radius", "m", Bound::Positive;
-    ContactE0, Contact, "e0", "contact.e0", "N/m", Bound::Positive;
-    ContactEInf, Contact, "e_inf", "contact.e_inf", "N/m", Bound::Finite;
-    ContactGamma, Contact, "gamma", "contact.gamma", "1", ORDER;
-    ContactTauEps, Contact, "tau_eps", "contact.tau_eps", "s", Bound::Positive;
+    HeadRadius, Head, "radius", "head.radius", "m", Bound::Positive, SHELLS;
+    HeadThickness, Head, "thickness", "head.thickness", "m", Bound::Positive, SHELLS;
+    HeadDensity, Head, "density", "head.density", "kg/m^3", Bound::Positive, SHELLS;
+    HeadYoungsModulus, Head, "youngs_modulus", "head.youngs_modulus", "Pa", Bound::Positive, SHELLS;
+    HeadPoissonRatio, Head, "poisson_ratio", "head.poisson_ratio", "1", POISSON, SHELLS;
+    HeadVelocity, Head, "velocity", "head.velocity", "m/s", Bound::Finite, BOTH;
+    HeadMass, Head, "mass", "head.mass", "kg", Bound::Positive, RIGID;
+    ImpactorRadius, Impactor, "radius", "impactor.radius", "m", Bound::Positive, SHELLS;
+    ImpactorThickness, Impactor, "thickness", "impactor.thickness", "m", Bound::Positive, SHELLS;
+    ImpactorDensity, Impactor, "density", "impactor.density", "kg/m^3", Bound::Positive, SHELLS;
+    ImpactorYoungsModulus, Impactor, "youngs_modulus", "impactor.youngs_modulus", "Pa", Bound::Positive, SHELLS;
+    ImpactorPoissonRatio, Impactor, "poisson_ratio", "impactor.poisson_ratio", "1", POISSON, SHELLS;
+    ImpactorVelocity, Impactor, "velocity", "impactor.velocity", "m/s", Bound::Finite, BOTH;
+    ImpactorMass, Impactor, "mass", "impactor.mass", "kg", Bound::Positive, RIGID;
+    ContactRadius, Contact, "radius", "contact.radius", "m", Bound::Positive, BOTH;
+    ContactE0, Contact, "e0", "contact.e0", "N/m", Bound::Positive, BOTH;
+    ContactEInf, Contact, "e_inf", "contact.e_inf", "N/m", Bound::Finite, BOTH;
+    ContactGamma, Contact, "gamma", "contact.gamma", "1", ORDER, BOTH;
+    ContactTauEps, Contact, "tau_eps", "contact.tau_eps", "s", Bound::Positive, BOTH;
 }
+
+/// How many rows `model` takes.
+const fn count(model: Model) -> usize {
+    let mut n = 0;
+    let mut i = 0;
+    while i < FIELDS.len() {
+        if model.takes(&FIELDS[i]) {
+            n += 1;
+        }
+        i += 1;
+    }
+    n
+}
+
+/// The fields of the rows `model` takes, in table order.
+const fn select<const N: usize>(model: Model) -> [Field; N] {
+    let mut out = [Field::ContactE0; N];
+    let (mut i, mut n) = (0, 0);
+    while i < FIELDS.len() {
+        if model.takes(&FIELDS[i]) {
+            out[n] = FIELDS[i].field;
+            n += 1;
+        }
+        i += 1;
+    }
+    out
+}
+
+/// The fields of the shells model, in table order ([`Model::fields`]).
+pub const SHELLS_FIELDS: [Field; count(Model::Shells)] = select(Model::Shells);
+/// The fields of the rigid model, in table order.
+pub const RIGID_FIELDS: [Field; count(Model::Rigid)] = select(Model::Rigid);
 
 impl Field {
     /// Every field, in the order of the table.
@@ -207,10 +312,16 @@ impl Field {
     }
 }
 
-/// The errors of the fields of `part` among `values` (one value per row of `part`, in table
-/// order): each value checked against its bound.
-pub(crate) fn bound_errors(prefix: &str, part: Part, values: &[f64]) -> Vec<FieldError> {
+/// The errors of the fields of `part` that `model` takes among `values` (one value per such
+/// row, in table order): each value checked against its bound.
+pub(crate) fn bound_errors(
+    prefix: &str,
+    model: Model,
+    part: Part,
+    values: &[f64],
+) -> Vec<FieldError> {
     Field::of(part)
+        .filter(|row| model.takes(row))
         .zip(values)
         .filter(|(row, &value)| !row.bound.admits(value))
         .map(|(row, &value)| {
@@ -233,6 +344,28 @@ mod tests {
             assert_eq!(Field::from_path(row.path), Some(row.field));
         }
         assert_eq!(Field::from_path("contact.nothing"), None);
+    }
+
+    #[test]
+    fn each_model_takes_its_rows_and_both_take_the_contact_and_velocities() {
+        assert_eq!(Model::Shells.fields().len(), 17);
+        assert_eq!(
+            Model::Rigid.fields(),
+            [
+                Field::HeadVelocity,
+                Field::HeadMass,
+                Field::ImpactorVelocity,
+                Field::ImpactorMass,
+                Field::ContactRadius,
+                Field::ContactE0,
+                Field::ContactEInf,
+                Field::ContactGamma,
+                Field::ContactTauEps,
+            ]
+        );
+        assert!(!Model::Shells.fields().contains(&Field::HeadMass));
+        assert_eq!(Model::from_name("rigid"), Some(Model::Rigid));
+        assert_eq!(Model::from_name("Rigid"), None);
     }
 
     #[test]

@@ -4,11 +4,11 @@
 use super::contact_pulse;
 use crate::contract::answer::{
     AntipodeArrivalResponse, ComplexNumber, CriteriaResponse, History, ImpactResponse,
-    ImpactSeverity,
+    ImpactSeverity, Separation,
 };
 use crate::contract::Request;
 use crate::contract::{Contract, ImpactRequest, Problem};
-use crate::domain::{ImpactCase, OutputSpec};
+use crate::domain::{Bodies, ImpactCase, OutputSpec, Scenario};
 use crate::solver::{self, SolveError};
 
 /// Parses, validates and solves one request body: the exact bytes of a 200 answer of
@@ -94,7 +94,25 @@ pub fn impact(request: &ImpactCase) -> Result<ImpactResponse, SolveError> {
                 request.head_mass().kilograms(),
             )
         }),
+        separation: separation(scenario, &summary),
+        warnings: super::warnings::warnings(scenario, &summary),
         severity,
+    })
+}
+
+/// The rigid bodies after the contact ends: v1 = V01 + I / M1, v2 = V02 - I / M2 and
+/// e = (v1 - v2) / (V02 - V01).
+fn separation(scenario: &Scenario, summary: &solver::Summary) -> Option<Separation> {
+    let Bodies::Rigid { head, impactor } = scenario.bodies() else {
+        return None;
+    };
+    summary.contact_duration?;
+    let head_velocity = head.velocity() + summary.impulse / head.mass();
+    let impactor_velocity = impactor.velocity() - summary.impulse / impactor.mass();
+    Some(Separation {
+        restitution: (head_velocity - impactor_velocity) / (impactor.velocity() - head.velocity()),
+        head_velocity,
+        impactor_velocity,
     })
 }
 
@@ -110,16 +128,23 @@ fn impact_severity(
     let scenario = request.scenario();
     let criteria = contact_pulse::rigid_head_criteria(solution, summary, head_mass, resampled)?;
     let r0 = scenario.contact().radius();
-    let head = scenario.derived().head;
-    let radius = scenario.head().radius();
+    let antipode_arrival =
+        scenario
+            .shells()
+            .zip(scenario.shells_derived())
+            .map(|((shell, _), derived)| {
+                let radius = shell.radius();
+                AntipodeArrivalResponse {
+                    longitudinal: std::f64::consts::PI * radius
+                        / derived.head.longitudinal_wave_speed,
+                    transverse: std::f64::consts::PI * radius / derived.head.transverse_wave_speed,
+                }
+            });
     Ok(ImpactSeverity {
         head_mass,
         peak_contact_pressure: summary.peak_force / (std::f64::consts::PI * r0 * r0),
         rigid_head_acceleration: CriteriaResponse::from(&criteria),
-        antipode_arrival: AntipodeArrivalResponse {
-            longitudinal: std::f64::consts::PI * radius / head.longitudinal_wave_speed,
-            transverse: std::f64::consts::PI * radius / head.transverse_wave_speed,
-        },
+        antipode_arrival,
         head_velocity_change: summary.impulse / head_mass,
     })
 }

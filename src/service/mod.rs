@@ -16,5 +16,6 @@ pub mod sensitivities;
 pub mod severity;
 pub mod sweep;
 pub mod uncertainty;
+pub mod warnings;
 
 pub use impact::impact;

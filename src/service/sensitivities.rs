@@ -10,9 +10,13 @@
 //! d hic15            = 2.5 HIC15 dJ / J,  J = int_{t1}^{t2} F dt   (the best window fixed:
 //!                      an interior maximum over t1, t2); d hic15 / d head_mass = -2.5 HIC15 / m
 //! ```
+//!
+//! The fields are those of the scenario's model. In the rigid model `head.mass` moves the
+//! force and divides it, so its HIC15 derivative is the sum of both terms; `head_mass` is the
+//! shells model's only.
 
 use crate::contract::answer::{HicResponse, Sensitivities, Sensitivity};
-use crate::domain::Scenario;
+use crate::domain::{Model, Scenario};
 use crate::solver::derivative::Parameter;
 use crate::solver::{Solution, Summary};
 
@@ -41,11 +45,12 @@ pub fn sensitivities(
     let derivatives = solution.derivatives(scenario);
     let mut out = Sensitivities::default();
     let window = solution.force_integral(hic15.t1, hic15.t2, summary.contact_duration);
-    let figures = derivatives.summaries(&Parameter::ALL, summary);
-    let integrals = derivatives.integrals(&Parameter::ALL, hic15.t1, hic15.t2);
-    for ((parameter, d), dj) in Parameter::ALL.into_iter().zip(figures).zip(integrals) {
+    let fields = scenario.model().fields();
+    let figures = derivatives.summaries(fields, summary);
+    let integrals = derivatives.integrals(fields, hic15.t1, hic15.t2);
+    for ((&parameter, d), dj) in fields.iter().zip(figures).zip(integrals) {
         let path = parameter.path().to_owned();
-        let x = scenario.get(parameter);
+        let x = scenario.get(parameter).unwrap_or(f64::NAN);
         out.peak_force.insert(
             path.clone(),
             entry(d.map(|d| d.peak_force), x, summary.peak_force),
@@ -64,10 +69,19 @@ pub fn sensitivities(
             path.clone(),
             entry(d.map(|d| d.impulse), x, summary.impulse),
         );
+        // a = F / M1: the rigid head's mass also divides the force.
+        let divides = if parameter == Parameter::HeadMass {
+            -2.5 * hic15.value / head_mass
+        } else {
+            0.0
+        };
         let hic = dj
             .filter(|_| hic15.value > 0.0 && window > 0.0)
-            .map(|dj| 2.5 * hic15.value * dj / window);
+            .map(|dj| 2.5 * hic15.value * dj / window + divides);
         out.hic15.insert(path, entry(hic, x, hic15.value));
+    }
+    if scenario.model() == Model::Rigid {
+        return out;
     }
     // The head mass enters the severity block only.
     let unmoved = Some(Sensitivity {

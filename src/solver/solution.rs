@@ -118,24 +118,21 @@ impl Solution {
     /// [`SolveError`] when the zeros cannot be counted and located, a pole is unstable, or the
     /// cut integral does not reach its accuracy target.
     pub fn new(scenario: &Scenario) -> Result<Self, SolveError> {
-        let derived = scenario.derived();
         let contact = scenario.contact();
         let (transform, omega) = scaled_transform(scenario, contact.tau_eps());
+        // b1 = b2 = 0 is the rigid-body model (no radiation).
+        let rigid = transform.b1 == 0.0 && transform.b2 == 0.0;
+        let damping = [transform.b1, transform.b2];
         if transform.l[1] < 0.0
-            || ![
-                transform.a,
-                transform.c,
-                transform.b1,
-                transform.b2,
-                transform.l[0],
-            ]
-            .iter()
-            .all(|v| v.is_finite() && *v > 0.0)
+            || ![transform.a, transform.c, transform.l[0]]
+                .iter()
+                .chain(if rigid { &damping[..0] } else { &damping[..] })
+                .all(|v| v.is_finite() && *v > 0.0)
         {
             return Err(SolveError::NonFinite("scaled model parameters"));
         }
         // gamma = 1, or a spring (E0 = E_inf, where (1 + (p tau_eps)^g) cancels): no cut.
-        let (terms, cut, census, removable) =
+        let (mut terms, cut, census, removable) =
             if contact.gamma() == 1.0 || transform.a == transform.c {
                 let (terms, census, removable) = Self::polynomial_terms(&transform)?;
                 (terms, CutRule::default(), census, removable)
@@ -144,13 +141,22 @@ impl Solution {
                 (terms, cut, census, Vec::new())
             };
         let mut removable: Vec<Complex64> = removable.into_iter().map(|q| q * omega).collect();
-        // The reduced form of equal bodies has divided out the common zero p = -B.
-        if transform.b1 == transform.b2 {
-            removable.push(Complex64::new(-derived.head.wave_damping_rate, 0.0));
+        // The reduced form of equal bodies has divided out the common zero p = -B (for rigid
+        // bodies, the factor p of f_hat, which is no zero of F_bar's denominator).
+        if transform.b1 == transform.b2 && !rigid {
+            removable.push(Complex64::new(-scenario.dynamics().head.damping_rate, 0.0));
         }
         let mut poles: Vec<Complex64> = Vec::new();
+        // Rigid bodies on a spring (e0 = e_inf) oscillate undamped until they separate: their
+        // poles lie on the imaginary axis, found to within rounding of it.
+        let undamped = rigid && transform.a == transform.c;
+        for term in &mut terms {
+            if undamped && term.q.re.abs() <= 1e-12 * term.q.norm() {
+                term.q.re = 0.0;
+            }
+        }
         for term in &terms {
-            if term.q.re >= 0.0 || term.q.re.is_nan() {
+            if (term.q.re >= 0.0 && !(undamped && term.q.re == 0.0)) || term.q.re.is_nan() {
                 return Err(SolveError::Unstable);
             }
             if !term.residue.is_finite() {
@@ -268,7 +274,12 @@ impl Solution {
             features.push((-t.a.ln() / t.gamma, beyond));
             features.push((-t.c.ln() / t.gamma, beyond));
         }
-        let splits = [t.b1.ln(), t.b2.ln()];
+        // The damping rates' scales (none for rigid bodies, b = 0).
+        let splits: Vec<f64> = [t.b1, t.b2]
+            .into_iter()
+            .filter(|&b| b > 0.0)
+            .map(f64::ln)
+            .collect();
         let lip_distance = |u: &Complex64| (PI - u.im).abs();
         let (close, far): (Vec<Complex64>, Vec<Complex64>) = zeros
             .near_lip
@@ -283,7 +294,7 @@ impl Solution {
                 .chain(&zeros.near_lip)
                 .map(|z| z.re)
                 .chain(features.iter().map(|f| f.0))
-                .chain(splits)
+                .chain(splits.iter().copied())
                 .map(|x| (x - u.re).abs())
                 .filter(|&gap| gap > 0.0)
                 .fold(f64::INFINITY, f64::min)
@@ -523,18 +534,20 @@ impl Solution {
 }
 
 /// The scaled transform of `scenario` with relaxation time `tau_eps` (s), and its time scale
-/// Omega = sqrt(Winf_1 + Winf_2) (1/s).
+/// Omega = sqrt(Winf_1 + Winf_2) (1/s). A rigid-body scenario has b1 = b2 = 0, the reduced
+/// form P(q) = q^2.
 pub(crate) fn scaled_transform(scenario: &Scenario, tau_eps: f64) -> (Transform, f64) {
-    let derived = scenario.derived();
+    let dynamics = scenario.dynamics();
     let contact = scenario.contact();
-    let omega = (derived.head.omega_inf_squared + derived.impactor.omega_inf_squared).sqrt();
+    let (head, impactor) = (dynamics.head, dynamics.impactor);
+    let omega = (head.omega_inf_squared + impactor.omega_inf_squared).sqrt();
     let transform = Transform::new(
-        derived.head.wave_damping_rate / omega,
-        derived.impactor.wave_damping_rate / omega,
-        derived.head.omega0_squared / (omega * omega),
-        derived.impactor.omega0_squared / (omega * omega),
-        scenario.head().velocity(),
-        scenario.impactor().velocity(),
+        head.damping_rate / omega,
+        impactor.damping_rate / omega,
+        head.omega0_squared / (omega * omega),
+        impactor.omega0_squared / (omega * omega),
+        head.velocity,
+        impactor.velocity,
         contact.gamma(),
         contact.e0() / contact.e_inf(),
         tau_eps * omega,

@@ -14,34 +14,42 @@ use crate::common::cases;
 use crate::common::validator;
 use head_impact::contract::Request;
 use head_impact::contract::{ImpactRequest, RequestError};
-use head_impact::domain::{HeadMass, ImpactCase, OutputSpec, Scenario};
+use head_impact::domain::{HeadMass, ImpactCase, Model, OutputSpec, Scenario, SHELLS_FIELDS};
 use head_impact::math::Rng;
 use serde_json::Value;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-/// The scenario's numbers of an /impact request: the paths of the field table, which the
-/// contract lists first among the fields a sweep may vary.
+/// The scenario's numbers of a shells /impact request: the paths of the field table's shells
+/// rows, which the contract lists in this order among the fields a sweep may vary.
 const FIELDS: [&str; N] = {
     let mut paths = [""; N];
     let mut i = 0;
     while i < N {
-        paths[i] = head_impact::domain::FIELDS[i].path;
+        paths[i] = head_impact::domain::FIELDS[SHELLS_FIELDS[i] as usize].path;
         i += 1;
     }
     paths
 };
-/// How many numbers a scenario has.
-const N: usize = head_impact::domain::FIELDS.len();
+/// How many numbers a shells scenario has.
+const N: usize = SHELLS_FIELDS.len();
 
 #[test]
-fn the_fields_are_the_contracts_first_seventeen() {
+fn the_fields_are_the_contracts_in_its_order_with_the_masses() {
     let contract = head_impact::contract::Contract::new(head_impact::contract::Limits::default());
     let listed: Vec<String> = contract
         .numeric_fields()
         .into_iter()
         .map(|(p, _)| p)
         .collect();
-    assert_eq!(&listed[..N], FIELDS);
+    let shells: Vec<&str> = listed
+        .iter()
+        .map(String::as_str)
+        .filter(|p| FIELDS.contains(p))
+        .collect();
+    assert_eq!(shells, FIELDS);
+    for mass in ["head.mass", "impactor.mass"] {
+        assert!(listed.iter().any(|p| p == mass), "{mass} in {listed:?}");
+    }
 }
 
 /// Fields whose rules a change of `field` can break: its own, and the cross-field and derived
@@ -207,7 +215,7 @@ fn check(numbers: &[f64; N], mutated: &[usize], tally: &mut Tally) {
             .map(|&i| (FIELDS[i], numbers[i], numbers[i].to_bits()))
             .collect::<Vec<_>>()
     );
-    let built = catch_unwind(|| Scenario::from_values(numbers))
+    let built = catch_unwind(|| Scenario::from_values(Model::Shells, numbers))
         .unwrap_or_else(|_| panic!("{context}: a constructor panicked"));
     match built {
         Err(errors) => {
@@ -303,7 +311,7 @@ fn random_bits_in_several_fields_are_rejected_by_name_or_solved_finite() {
 #[test]
 fn head_mass_and_output_options_at_the_probes() {
     let reference = bases()[0];
-    let scenario = Scenario::from_values(&reference).unwrap();
+    let scenario = Scenario::from_values(Model::Shells, &reference).unwrap();
     let mut tally = Tally::default();
     for probe in probes(4.5, &reference) {
         match HeadMass::new(probe) {

@@ -9,13 +9,13 @@ use proptest::prelude::*;
 
 /// F_bar(p) straight from (37), in physical units.
 fn force_transform(scenario: &Scenario, p: Complex64) -> Complex64 {
-    let d = scenario.derived();
+    let d = scenario.shells_derived().unwrap();
     let c = scenario.contact();
     let g = c.gamma();
     let power = |z: Complex64| (z.ln() * g).exp();
     let (b1, b2) = (d.head.wave_damping_rate, d.impactor.wave_damping_rate);
     let (w1, w2) = (d.head.omega0_squared, d.impactor.omega0_squared);
-    let (v1, v2) = (scenario.head().velocity(), scenario.impactor().velocity());
+    let (v1, v2) = (scenario.velocities().0, scenario.velocities().1);
     let retard = 1.0 + power(p * d.tau_sigma);
     let relax = 1.0 + power(p * c.tau_eps());
     let f_hat = p * (p + b1) * (p + b2) * relax + retard * ((p + b1) * w2 + (p + b2) * w1);
@@ -128,7 +128,7 @@ fn rk4<const N: usize>(
 
 /// gamma = 1: F + tau_eps F' = E0 (du + tau_sig du'), five first-order ODEs.
 fn standard_linear_solid_by_rk4(scenario: &Scenario, times: &[f64]) -> Vec<f64> {
-    let d = scenario.derived();
+    let d = scenario.shells_derived().unwrap();
     let c = scenario.contact();
     let (b1, b2) = (d.head.wave_damping_rate, d.impactor.wave_damping_rate);
     let (m1, m2) = (d.head.contact_mass, d.impactor.contact_mass);
@@ -146,9 +146,9 @@ fn standard_linear_solid_by_rk4(scenario: &Scenario, times: &[f64]) -> Vec<f64> 
     };
     let y0 = [
         0.0,
-        scenario.head().velocity(),
+        scenario.velocities().0,
         0.0,
-        scenario.impactor().velocity(),
+        scenario.velocities().1,
         0.0,
     ];
     let omega = (d.head.omega_inf_squared + d.impactor.omega_inf_squared).sqrt();
@@ -194,7 +194,7 @@ fn spring_limit_matches_runge_kutta_for_any_gamma() {
             Contact::new(0.008, 5.0e9, 5.0e9, gamma, 3e-6).unwrap(),
         )
         .unwrap();
-        let d = scenario.derived();
+        let d = scenario.shells_derived().unwrap();
         let (b1, b2) = (d.head.wave_damping_rate, d.impactor.wave_damping_rate);
         let (m1, m2) = (d.head.contact_mass, d.impactor.contact_mass);
         let k = 5.0e9;
@@ -258,7 +258,7 @@ fn force_starts_at_zero_with_slope_e_inf_times_closing_speed() {
         )
         .unwrap();
         let solution = Solution::new(&scenario).unwrap();
-        let d = scenario.derived();
+        let d = scenario.shells_derived().unwrap();
         let omega = (d.head.omega_inf_squared + d.impactor.omega_inf_squared).sqrt();
         let xi = 5.025 / 5.69;
         let kappa = (1.0 - xi) / (xi * (d.tau_sigma * omega).powf(gamma));

@@ -7,6 +7,7 @@
 //! - [`validation`]: request validation below HTTP.
 //! - [`fuzz_fields`]: solver fuzzing below HTTP.
 //! - [`severity`]: the injury criteria below HTTP.
+//! - [`rigid`]: the rigid-body model against closed forms, an ODE and an independent inversion.
 //! - [`fields`]: the field table against the domain, the cache key and the answers.
 //! - [`fit`]: the parameter fit below HTTP.
 //! - [`sensitivities`]: the exact derivatives of POST /impact against central differences.
@@ -19,6 +20,7 @@ mod fit;
 mod fuzz_fields;
 mod independent;
 mod reference;
+mod rigid;
 mod sensitivities;
 mod severity;
 mod validation;

@@ -5,6 +5,7 @@
 
 use crate::common::validator;
 use crate::common::{cases, near_lip_cases, relative_to};
+use head_impact::contract::answer::ModelDerivedResponse;
 use head_impact::contract::ImpactRequest;
 use serde_json::Value;
 
@@ -109,7 +110,13 @@ fn check_cases(cases: &[Value], bound: f64) {
         }
         if let Some(tau_sigma) = expect["derived"]["tau_sigma"].as_f64() {
             assert!(
-                relative_to(answer.derived.tau_sigma, tau_sigma) < 1e-12,
+                relative_to(
+                    match answer.derived {
+                        ModelDerivedResponse::Shells(d) => d.tau_sigma,
+                        ModelDerivedResponse::Rigid(d) => d.tau_sigma,
+                    },
+                    tau_sigma
+                ) < 1e-12,
                 "{name} tau_sigma"
             );
         }

@@ -5,7 +5,7 @@ use super::levenberg_marquardt::{refine, Refined};
 use super::map::{Map, Values};
 use super::search::Search;
 use crate::contract::fit::{FitCase, FitField};
-use crate::domain::{Contact, Scenario};
+use crate::domain::Contact;
 
 /// Starts refined when some starts are omitted.
 pub(super) const REFINED_STARTS: usize = 3;
@@ -41,7 +41,8 @@ pub(super) fn starts(case: &FitCase, map: &Map) -> Vec<Values> {
     }
     if omitted(FitField::EInf) {
         // F'(0+) = e_inf (V02 - V01): the steepest secant from the origin over the rise.
-        let closing = base.impactor().velocity() - base.head().velocity();
+        let (head_velocity, impactor_velocity) = base.velocities();
+        let closing = impactor_velocity - head_velocity;
         let slope = case
             .time
             .iter()
@@ -72,9 +73,9 @@ pub(super) fn starts(case: &FitCase, map: &Map) -> Vec<Values> {
         starts = expand(starts, FitField::TauEps, &|v| {
             let omega = Contact::new(v.radius, v.e0, v.e_inf, v.gamma.min(1.0), 1.0)
                 .ok()
-                .and_then(|c| Scenario::new(*base.head(), *base.impactor(), c).ok())
+                .and_then(|c| base.with_contact(c).ok())
                 .map(|s| {
-                    let d = s.derived();
+                    let d = s.dynamics();
                     (d.head.omega_inf_squared + d.impactor.omega_inf_squared).sqrt()
                 })
                 .unwrap_or(1e6);

@@ -10,7 +10,7 @@ use crate::contract::answer::ImpactResponse;
 use crate::contract::fit::{FitCase, FitField, FitRequest, FitResponse, FittedParameter};
 use crate::contract::impact::ContactParameters;
 use crate::contract::{Contract, Problem};
-use crate::domain::{Contact, ImpactCase, OutputSpec, Scenario};
+use crate::domain::{Contact, ImpactCase, OutputSpec};
 use crate::math::chi_square_quantile;
 use crate::service::cancel::Cancel;
 use crate::service::impact::impact;
@@ -46,7 +46,10 @@ pub fn fit(case: &FitCase, cancel: &Cancel) -> Result<FitResponse, SolveError> {
     let map = Map {
         fit: case.fit.clone(),
         fixed: Values::of(base.contact()),
-        r_max: base.head().radius().min(base.impactor().radius()),
+        // The rigid model has no shell radius: the contact radius is not fitted there.
+        r_max: base.shells().map_or(f64::MAX, |(head, impactor)| {
+            head.radius().min(impactor.radius())
+        }),
     };
     let weights: Vec<f64> = match &case.sigma {
         Some(sigma) => sigma.iter().map(|s| 1.0 / s).collect(),
@@ -170,7 +173,8 @@ fn fitted_answer(case: &FitCase, v: &Values) -> Result<ImpactResponse, SolveErro
     let base = case.case.scenario();
     let contact = Contact::new(v.radius, v.e0, v.e_inf, v.gamma, v.tau_eps)
         .map_err(|_| SolveError::NonFinite("fitted contact law"))?;
-    let scenario = Scenario::new(*base.head(), *base.impactor(), contact)
+    let scenario = base
+        .with_contact(contact)
         .map_err(|_| SolveError::NonFinite("fitted scenario"))?;
     let request = ImpactCase::new(scenario, OutputSpec::Times(case.time.clone()))
         .with_head_mass(case.case.head_mass());

@@ -97,7 +97,7 @@ impl Search<'_> {
     fn scenario(&self, v: &Values) -> Option<Scenario> {
         let base = self.case.case.scenario();
         let contact = Contact::new(v.radius, v.e0, v.e_inf, v.gamma, v.tau_eps).ok()?;
-        Scenario::new(*base.head(), *base.impactor(), contact).ok()
+        base.with_contact(contact).ok()
     }
 
     /// Residuals and Jacobian at values `v`; `None` where the solver declines, or once the

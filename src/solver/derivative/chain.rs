@@ -7,10 +7,12 @@
 //! theta = (B_head / Omega, B_impactor / Omega, E0 / (m_head Omega^2), E0 / (m_impactor Omega^2),
 //!          V_head, V_impactor, gamma, E0 / E_inf, tau_eps Omega)
 //! ```
+//!
+//! In the rigid model B = 0 and m is the body's mass M (`head.mass`, `impactor.mass`).
 
 use super::dual::{Real, THETA};
 use crate::domain::Field as Parameter;
-use crate::domain::Scenario;
+use crate::domain::{Model, Scenario};
 use std::f64::consts::PI;
 
 /// The tangents of theta, Omega and E0 along one request field.
@@ -28,7 +30,8 @@ pub(super) fn theta_of(
 ) -> ([Real; THETA], Real, Real) {
     use Parameter as P;
     // Each field as a dual number, its tangent seeded when it is the one differentiated.
-    let real = |p: Parameter| Real::new(scenario.get(p), seed == Some(p));
+    // A field the model does not have is never asked for (its tangent is `None` upstream).
+    let real = |p: Parameter| Real::new(scenario.get(p).unwrap_or(f64::NAN), seed == Some(p));
     let r0 = real(P::ContactRadius);
     let e0 = real(P::ContactE0);
     let e_inf = real(P::ContactEInf);
@@ -44,22 +47,32 @@ pub(super) fn theta_of(
         let mass = density * r0 * r0 * thickness.scale(PI);
         (damping, mass, velocity)
     };
-    let (bh, mh, vh) = body([
-        P::HeadRadius,
-        P::HeadThickness,
-        P::HeadDensity,
-        P::HeadYoungsModulus,
-        P::HeadPoissonRatio,
-        P::HeadVelocity,
-    ]);
-    let (bi, mi, vi) = body([
-        P::ImpactorRadius,
-        P::ImpactorThickness,
-        P::ImpactorDensity,
-        P::ImpactorYoungsModulus,
-        P::ImpactorPoissonRatio,
-        P::ImpactorVelocity,
-    ]);
+    let rigid =
+        |mass: Parameter, velocity: Parameter| (Real::new(0.0, false), real(mass), real(velocity));
+    let ((bh, mh, vh), (bi, mi, vi)) = match scenario.model() {
+        Model::Rigid => (
+            rigid(P::HeadMass, P::HeadVelocity),
+            rigid(P::ImpactorMass, P::ImpactorVelocity),
+        ),
+        Model::Shells => (
+            body([
+                P::HeadRadius,
+                P::HeadThickness,
+                P::HeadDensity,
+                P::HeadYoungsModulus,
+                P::HeadPoissonRatio,
+                P::HeadVelocity,
+            ]),
+            body([
+                P::ImpactorRadius,
+                P::ImpactorThickness,
+                P::ImpactorDensity,
+                P::ImpactorYoungsModulus,
+                P::ImpactorPoissonRatio,
+                P::ImpactorVelocity,
+            ]),
+        ),
+    };
     let omega = (e_inf / mh + e_inf / mi).sqrt();
     let omega2 = omega * omega;
     let theta = [

@@ -104,6 +104,7 @@ impl Solution {
         let tangents = Parameter::ALL
             .iter()
             .map(|&p| {
+                scenario.get(p)?;
                 let (theta, omega, e0) = theta_of(scenario, Some(p));
                 let tangent = Tangent {
                     theta: theta.map(|r| r.d),
@@ -380,7 +381,7 @@ mod tests {
     /// Central differences of the solver's model force, step `relative` of the value (or of 1
     /// for the velocities).
     fn central(s: &Scenario, p: Parameter, times: &[f64], relative: f64) -> Vec<f64> {
-        let x = s.get(p);
+        let x = s.get(p).unwrap();
         let step = relative * if x == 0.0 { 1.0 } else { x.abs() };
         let up = Solution::new(&s.with(p, x + step).unwrap()).unwrap();
         let down = Solution::new(&s.with(p, x - step).unwrap()).unwrap();
@@ -416,13 +417,15 @@ mod tests {
     fn check_summary(s: &Scenario) {
         let solution = Solution::new(s).unwrap();
         let summary = solution.summary().unwrap();
-        let derivatives = solution.derivatives(s).summaries(&Parameter::ALL, &summary);
-        for (p, exact) in Parameter::ALL.into_iter().zip(derivatives) {
+        let derivatives = solution
+            .derivatives(s)
+            .summaries(s.model().fields(), &summary);
+        for (&p, exact) in s.model().fields().iter().zip(derivatives) {
             let Some(exact) = exact else {
                 assert!(p == Parameter::ContactGamma && s.contact().gamma() == 1.0);
                 continue;
             };
-            let x = s.get(p);
+            let x = s.get(p).unwrap();
             let step = 1e-5 * if x == 0.0 { 1.0 } else { x.abs() };
             let figures = |value: f64| {
                 let s = s.with(p, value).unwrap();
@@ -494,8 +497,8 @@ mod tests {
         let end = solution.summary().unwrap().contact_duration;
         let times: Vec<f64> = (0..50).map(|k| k as f64 * 6e-8).collect();
         let derivatives = solution.derivatives(&s);
-        let (force, gradient) = derivatives.force_and_gradient(&Parameter::ALL, &times, end);
-        let separate = derivatives.contact_force(&Parameter::ALL, &times, end);
+        let (force, gradient) = derivatives.force_and_gradient(s.model().fields(), &times, end);
+        let separate = derivatives.contact_force(s.model().fields(), &times, end);
         for (k, &t) in times.iter().enumerate() {
             let f = solution.contact_force(t, end);
             assert!(
@@ -526,13 +529,13 @@ mod tests {
     #[test]
     fn fractional_contact_matches_central_differences() {
         let s = scenario([0.012, 5e9, 6e9, 0.6, 1e-6], 0.08);
-        check(&s, &Parameter::ALL);
+        check(&s, s.model().fields());
     }
 
     #[test]
     fn strongly_relaxing_contact_matches_central_differences() {
         let s = scenario([0.01, 1e9, 6e9, 0.35, 3e-6], 0.08);
-        check(&s, &Parameter::ALL);
+        check(&s, s.model().fields());
     }
 
     #[test]
@@ -541,14 +544,19 @@ mod tests {
         let solution = Solution::new(&s).unwrap();
         let all = solution
             .derivatives(&s)
-            .model_force(&Parameter::ALL, &[1e-5]);
-        let gamma = Parameter::ALL
+            .model_force(s.model().fields(), &[1e-5]);
+        let gamma = s
+            .model()
+            .fields()
             .iter()
             .position(|&p| p == Parameter::ContactGamma)
             .unwrap();
         assert!(all[gamma].is_none());
-        let others: Vec<Parameter> = Parameter::ALL
-            .into_iter()
+        let others: Vec<Parameter> = s
+            .model()
+            .fields()
+            .iter()
+            .copied()
             .filter(|&p| p != Parameter::ContactGamma)
             .collect();
         check(&s, &others);
@@ -594,17 +602,17 @@ mod tests {
             1,
             "the scenario no longer has a window"
         );
-        check(&s, &Parameter::ALL);
+        check(&s, s.model().fields());
         check_summary(&s);
         // The one-pass form carries the window's rows as well.
         let times: Vec<f64> = (1..60).map(|k| 1e-7 * k as f64).collect();
         let separate = solution
             .derivatives(&s)
-            .contact_force(&Parameter::ALL, &times, None);
+            .contact_force(s.model().fields(), &times, None);
         let (_, together) =
             solution
                 .derivatives(&s)
-                .force_and_gradient(&Parameter::ALL, &times, None);
+                .force_and_gradient(s.model().fields(), &times, None);
         for (a, b) in separate.iter().zip(&together) {
             let (a, b) = (a.as_ref().unwrap(), b.as_ref().unwrap());
             let size = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));

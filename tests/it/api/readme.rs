@@ -116,16 +116,30 @@ fn compare_numbers(got: &Value, want: &Value, path: &str, mismatches: &mut Vec<S
     }
 }
 
-/// README's curl example, sent to the server: every number of the JSON excerpt after it is the
-/// server's, to the last bit, and written as the server writes it.
+/// README's curl examples (the shells' and the rigid model's), sent to the server: every number
+/// of the JSON excerpt after each is the server's, to the last bit, and written as the server
+/// writes it.
 #[tokio::test]
-async fn the_curl_example_answers_the_figures_readme_shows() {
+async fn the_curl_examples_answer_the_figures_readme_shows() {
     let readme = readme();
     let blocks = fenced_blocks(&readme);
-    let at = blocks
-        .iter()
-        .position(|(info, body)| info == "sh" && body.contains("curl") && body.contains("/impact"))
-        .expect("README.md: a ```sh block with `curl` and `/impact`");
+    let examples: Vec<usize> = (0..blocks.len())
+        .filter(|&at| {
+            let (info, body) = &blocks[at];
+            info == "sh" && body.contains("curl") && body.contains("/impact")
+        })
+        .collect();
+    assert!(
+        examples.len() >= 2,
+        "README.md: a ```sh block with `curl` and `/impact` for each model"
+    );
+    let app = spawn_app().await;
+    for at in examples {
+        check_curl_example(&app, &blocks, at).await;
+    }
+}
+
+async fn check_curl_example(app: &crate::common::TestApp, blocks: &[(String, String)], at: usize) {
     let command = &blocks[at].1;
     let start = command.find("-d '").expect("the curl command has -d '...'") + "-d '".len();
     let length = command[start..]
@@ -157,7 +171,6 @@ async fn the_curl_example_answers_the_figures_readme_shows() {
     let excerpt: Value = serde_json::from_str(excerpt)
         .unwrap_or_else(|e| panic!("README.md: the excerpt is not JSON ({e}):\n{excerpt}"));
 
-    let app = spawn_app().await;
     let response = app.post_json(&path, body).await;
     assert_eq!(
         response.status(),
