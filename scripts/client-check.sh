@@ -12,10 +12,15 @@
 #               cast, `any`, non-null assertion or @ts- comment, and compile with tsc --strict
 #               (scripts/clients/ts/tsconfig.json);
 #   ts-run      runs it against the server: POST /impact's peak_force against the first case of
-#               tests/data/impact_cases.json (1e-12 relative), POST /impact/batch with a valid and
-#               an invalid item (one result, one problem);
+#               tests/data/impact_cases.json (1e-12 relative) and its warnings holding
+#               shock_stage_only; POST /impact/batch with a valid and an invalid item (one result,
+#               one problem); POST /impact with "model": "rigid" and both bodies written as the
+#               generated RigidBodyParameters (README's rigid example): peak_force and
+#               contact_duration against the server's figures for it (1e-12 relative),
+#               separation.restitution present, derived narrowed to RigidDerivedResponse;
 #   py-generate openapi-python-client writes the package head_impact_client (no warnings allowed);
-#   py-run      scripts/clients/py/check.py: no duplicate enum classes in it, and the same two calls.
+#   py-run      scripts/clients/py/check.py: no duplicate enum classes in it, and the same three
+#               calls with its models (ModelName.RIGID, RigidBodyParameters, WarningCode).
 # A step that fails does not stop the others (unless they need its output); the script exits 1
 # if any failed, and prints a line per step with its time.
 #

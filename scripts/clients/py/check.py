@@ -8,10 +8,16 @@ DIR holds the generated package `head_impact_client` (see config.yaml). Checks:
    one field, e.g. SeverityRequestCfcType1 and SeverityRequestCfcType2Type1: what the generator
    makes of a nullable enum it sees more than once);
 1. POST /impact (operation `impact`) with the first reference case: `peak_force` within 1e-12
-   (relative) of the reference figure;
+   (relative) of the reference figure, and `warnings` holding the code
+   WarningCode.SHOCK_STAGE_ONLY;
 2. POST /impact/batch (operation `impact_batch`) with that case and a copy whose contact.gamma
    is 1.5: item 0 is a BatchItemSolved whose result.peak_force matches too, item 1 a
-   BatchItemFailed whose 422 problem names contact.gamma.
+   BatchItemFailed whose 422 problem names contact.gamma;
+3. POST /impact with model ModelName.RIGID and both bodies built as RigidBodyParameters (the
+   rigid member of BodyParameters' oneOf), README's rigid example: `peak_force` and
+   `contact_duration` within 1e-12 (relative) of the figures the server answers for it,
+   `separation.restitution` present, and `derived` a RigidDerivedResponse whose reduced_mass is
+   M1 M2 / (M1 + M2).
 
 Prints each failure and exits 1 if there is any.
 """
@@ -78,7 +84,17 @@ def main() -> int:
     import httpx
     from head_impact_client import Client
     from head_impact_client.api.impact import impact, impact_batch
-    from head_impact_client.models import ImpactRequest, ImpactResponse
+    from head_impact_client.models import (
+        ContactParameters,
+        ImpactRequest,
+        ImpactResponse,
+        ModelName,
+        RigidBodyParameters,
+        RigidDerivedResponse,
+        Separation,
+        WarningCode,
+    )
+    from head_impact_client.types import Unset
 
     try:
         from head_impact_client.models import BatchItemFailed, BatchItemSolved
@@ -93,6 +109,16 @@ def main() -> int:
     reference = json.loads(args.cases.read_text())
     case = reference["cases"][0]
     expected_peak = case["expect"]["peak_force"]
+
+    def check_relative(what: str, got: object, want: float) -> None:
+        if not isinstance(got, float):
+            fail(f"{what}: {got!r}, not a float (expected {want!r})")
+            return
+        relative = abs(got - want) / abs(want)
+        if not relative <= 1e-12:
+            fail(f"{what}: {got!r}, expected {want!r} (relative error {relative:.3g})")
+        else:
+            print(f"py-client: {what}: {got!r} (relative error {relative:.1e})")
 
     def check_peak(what: str, got: object) -> None:
         if not isinstance(got, float):
@@ -114,6 +140,12 @@ def main() -> int:
         answer = impact.sync_detailed(client=client, body=request)
         if isinstance(answer.parsed, ImpactResponse):
             check_peak("POST /impact", answer.parsed.peak_force)
+            warnings = [] if isinstance(answer.parsed.warnings, Unset) else answer.parsed.warnings
+            codes = [w.code for w in warnings]
+            if WarningCode.SHOCK_STAGE_ONLY not in codes:
+                fail(f"POST /impact: warnings {[str(c) for c in codes]} lack shock_stage_only")
+            else:
+                print(f"py-client: POST /impact: warnings {[str(c) for c in codes]}")
         else:
             fail(f"POST /impact: status {answer.status_code}: {answer.content[:500]!r}")
 
@@ -150,6 +182,35 @@ def main() -> int:
                         )
                 else:
                     fail(f"POST /impact/batch: item {position} is a {type(item).__name__}")
+
+        # 3. POST /impact, rigid model: README's rigid example and the figures the server answers.
+        head = RigidBodyParameters(mass=4.5, velocity=0.0)
+        impactor = RigidBodyParameters(mass=5.0, velocity=5.0)
+        rigid = ImpactRequest(
+            model=ModelName.RIGID,
+            head=head,
+            impactor=impactor,
+            contact=ContactParameters(radius=0.03, e0=400000.0, e_inf=800000.0, gamma=0.5, tau_eps=0.001),
+        )
+        answer = impact.sync_detailed(client=client, body=rigid)
+        result = answer.parsed
+        if isinstance(result, ImpactResponse):
+            check_relative("POST /impact (rigid) peak_force", result.peak_force, 5403.550612349493)
+            check_relative("POST /impact (rigid) contact_duration", result.contact_duration, 0.006293235913105866)
+            if isinstance(result.separation, Separation) and isinstance(result.separation.restitution, float):
+                print(f"py-client: POST /impact (rigid) separation.restitution {result.separation.restitution!r}")
+            else:
+                fail(f"POST /impact (rigid): no separation.restitution (separation {result.separation!r})")
+            if isinstance(result.derived, RigidDerivedResponse):
+                check_relative(
+                    "POST /impact (rigid) derived.reduced_mass",
+                    result.derived.reduced_mass,
+                    head.mass * impactor.mass / (head.mass + impactor.mass),
+                )
+            else:
+                fail(f"POST /impact (rigid): derived is a {type(result.derived).__name__}, not a RigidDerivedResponse")
+        else:
+            fail(f"POST /impact (rigid): status {answer.status_code}: {answer.content[:500]!r}")
 
     if failures:
         print(f"py-client: {len(failures)} failure(s)", file=sys.stderr)

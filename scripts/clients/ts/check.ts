@@ -6,10 +6,16 @@
 //   node check.js BASE_URL tests/data/impact_cases.json
 //
 // 1. POST /impact with the first reference case: `peak_force` within 1e-12 (relative) of the
-//    reference figure.
+//    reference figure, and `warnings` holding the code `shock_stage_only` (every shells answer
+//    has it: its pulse is the shock stage only).
 // 2. POST /impact/batch with that case and a copy whose contact.gamma is 1.5 (outside (0, 1]):
 //    item 0 is solved (its `result.peak_force` matches too), item 1 has a 422 `problem` that
 //    names contact.gamma. The union of the two item shapes is narrowed with `'result' in item`.
+// 3. POST /impact with `"model": "rigid"` and both bodies written as the generated
+//    RigidBodyParameters (the rigid form of BodyParameters' oneOf): `peak_force` and
+//    `contact_duration` within 1e-12 (relative) of the server's figures for README's rigid
+//    example, `separation.restitution` present, and `derived` narrowed to the rigid form
+//    (RigidDerivedResponse, by `'reduced_mass' in derived`) with reduced_mass = M1 M2 / (M1 + M2).
 // Exits 1 on any mismatch, printing each one.
 import { readFileSync } from "node:fs";
 import { isDeepStrictEqual } from "node:util";
@@ -17,6 +23,7 @@ import createClient from "openapi-fetch";
 import type { components, paths } from "./schema.js";
 
 type ImpactRequest = components["schemas"]["ImpactRequest"];
+type RigidBodyParameters = components["schemas"]["RigidBodyParameters"];
 
 const [baseUrl, casesPath] = process.argv.slice(2);
 if (baseUrl === undefined || casesPath === undefined) {
@@ -97,6 +104,12 @@ const client = createClient<paths>({ baseUrl });
     fail(`POST /impact: status ${response.status}: ${JSON.stringify(error)}`);
   } else {
     checkPeak("POST /impact", data.peak_force);
+    const codes = (data.warnings ?? []).map((w) => w.code);
+    if (!codes.includes("shock_stage_only")) {
+      fail(`POST /impact: warnings [${codes.join(", ")}] lack shock_stage_only`);
+    } else {
+      console.log(`ts-client: POST /impact: warnings [${codes.join(", ")}]`);
+    }
   }
 }
 
@@ -132,6 +145,53 @@ const client = createClient<paths>({ baseUrl });
         }
       }
       position += 1;
+    }
+  }
+}
+
+// 3. POST /impact, rigid model: README's rigid example, with the figures the server answers.
+{
+  const head: RigidBodyParameters = { mass: 4.5, velocity: 0.0 };
+  const impactor: RigidBodyParameters = { mass: 5.0, velocity: 5.0 };
+  const rigid: ImpactRequest = {
+    model: "rigid",
+    head,
+    impactor,
+    contact: { radius: 0.03, e0: 400000.0, e_inf: 800000.0, gamma: 0.5, tau_eps: 0.001 },
+  };
+  const expectedRigid = { peak_force: 5403.550612349493, contact_duration: 0.006293235913105866 };
+  const reducedMass = (head.mass * impactor.mass) / (head.mass + impactor.mass);
+
+  function checkRelative(what: string, got: number | null | undefined, want: number): void {
+    if (typeof got !== "number") {
+      fail(`${what}: ${got}, expected ${want}`);
+      return;
+    }
+    const relative = Math.abs(got - want) / Math.abs(want);
+    if (!(relative <= 1e-12)) {
+      fail(`${what}: ${got}, expected ${want} (relative error ${relative})`);
+    } else {
+      console.log(`ts-client: ${what}: ${got} (relative error ${relative.toExponential(1)})`);
+    }
+  }
+
+  const { data, error, response } = await client.POST("/impact", { body: rigid });
+  if (data === undefined) {
+    fail(`POST /impact (rigid): status ${response.status}: ${JSON.stringify(error)}`);
+  } else {
+    checkRelative("POST /impact (rigid) peak_force", data.peak_force, expectedRigid.peak_force);
+    checkRelative("POST /impact (rigid) contact_duration", data.contact_duration, expectedRigid.contact_duration);
+    const restitution = data.separation?.restitution;
+    if (typeof restitution !== "number") {
+      fail(`POST /impact (rigid): no separation.restitution (separation ${JSON.stringify(data.separation)})`);
+    } else {
+      console.log(`ts-client: POST /impact (rigid) separation.restitution ${restitution}`);
+    }
+    const derived = data.derived;
+    if ("reduced_mass" in derived) {
+      checkRelative("POST /impact (rigid) derived.reduced_mass", derived.reduced_mass, reducedMass);
+    } else {
+      fail(`POST /impact (rigid): derived is the shells form: ${JSON.stringify(derived)}`);
     }
   }
 }
