@@ -17,7 +17,7 @@ x-head-impact: &head-impact
   build:
     context: ..
     dockerfile: Dockerfile
-  image: head-impact:0.1.0
+  image: head-impact:0.2.0
   command: ["serve"]
   environment:
     HEAD_IMPACT_SERVER__BIND: "0.0.0.0:8080"

@@ -57,7 +57,7 @@ spec:
           type: RuntimeDefault
       containers:
         - name: head-impact
-          image: head-impact:0.1.0
+          image: head-impact:0.2.0
           imagePullPolicy: IfNotPresent
           args: ["serve"]
           ports:

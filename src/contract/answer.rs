@@ -46,7 +46,6 @@ pub struct ImpactResponse {
     pub separation: Option<Separation>,
     /// What the answer means and inputs that look like mistakes, each with a code; an answer
     /// with warnings is still a full answer.
-    #[serde(default)]
     pub warnings: Vec<Warning>,
 }
 
@@ -558,6 +557,6 @@ pub struct Health {
     #[schema(example = "ok")]
     pub status: &'static str,
     /// Version of the service (the crate version).
-    #[schema(example = "0.1.0")]
+    #[schema(example = "0.2.0")]
     pub version: &'static str,
 }

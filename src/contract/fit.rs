@@ -6,6 +6,7 @@ use super::check::Validator;
 use super::impact::{in_document_order, touches, ContactParameters};
 use super::impact::{BodyParameters, ImpactRequest, ModelName};
 use super::request::{parse_with, RequestError};
+use super::severity::AccelerationUnit;
 use crate::domain::{Field, FieldError, ImpactCase, Num};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
@@ -113,15 +114,38 @@ pub struct FitContact {
     pub tau_eps: Option<f64>,
 }
 
-/// A measured force pulse: `time` and `force` (and optionally `sigma`) as arrays, or `csv`,
-/// not both.
+/// A measured pulse: `time` and `force` (and optionally `sigma`) as arrays, `csv`, or `time` and
+/// the head's `acceleration` in `unit` (a drop-test record), one of the three.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(untagged)]
 pub enum Measured {
-    /// The pulse as arrays.
+    /// The force pulse as arrays.
     Arrays(MeasuredArrays),
-    /// The pulse as CSV text.
+    /// The force pulse as CSV text.
     Csv(MeasuredCsv),
+    /// The head's acceleration, fitted as the force head mass x acceleration.
+    Acceleration(MeasuredAcceleration),
+}
+
+/// A measured head acceleration, as POST /severity takes it: the fit compares the model's force
+/// with M1 a, M1 the head mass (`head.mass` in the rigid model, `head_mass` in the shells one).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(title = "MeasuredAcceleration")]
+pub struct MeasuredAcceleration {
+    /// Sample times (s). Range: finite, >= 0, strictly increasing; as many as `acceleration`,
+    /// at least one more than the fitted fields, at most limits.max_times.
+    #[schema(example = json!([0.0, 0.002, 0.004]))]
+    pub time: Vec<f64>,
+    /// The head's acceleration at each time, in `unit` (g or m/s^2). Range: finite, not all 0.
+    #[schema(example = json!([0.0, 110.0, 60.0]))]
+    pub acceleration: Vec<f64>,
+    /// Unit of `acceleration` and `sigma` (no unit itself): "g" (9.80665 m/s^2) or "m/s2".
+    pub unit: AccelerationUnit,
+    /// Standard deviation of the acceleration's noise, in `unit`: one number or one per
+    /// sample. Range: finite, > 0. Absent: estimated from the residuals.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma: Option<Sigma>,
 }
 
 /// A measured force pulse as arrays.
@@ -371,7 +395,15 @@ impl FitRequest {
             }
         };
         match (case, measured) {
-            (Some(case), Some((time, force, sigma))) if errors.is_empty() => {
+            (Some(case), Some((time, mut force, mut sigma))) if errors.is_empty() => {
+                // An acceleration becomes the force that gives it the head: M1 a.
+                if let Some(scale) = acceleration_scale(value) {
+                    let newtons = scale * case.head_mass().kilograms();
+                    force.iter_mut().for_each(|f| *f *= newtons);
+                    if let Some(sigma) = &mut sigma {
+                        sigma.iter_mut().for_each(|s| *s *= newtons);
+                    }
+                }
                 let case = ImpactCase::new(
                     *case.scenario(),
                     crate::domain::OutputSpec::Times(time.clone()),
@@ -413,6 +445,7 @@ fn measured_of(
             .map(|a| a.iter().map(|v| v.as_f64().unwrap_or(f64::NAN)).collect())
     };
     let before = errors.len();
+    let acceleration = measured.get("acceleration").is_some();
     let (time, force, sigma, at) = if let Some(csv) = measured.get("csv").and_then(Value::as_str) {
         for other in ["time", "force", "sigma"] {
             if measured.get(other).is_some() {
@@ -425,10 +458,16 @@ fn measured_of(
         let (time, force, sigma) = parse_csv(csv, errors)?;
         (time, force, sigma, ["measured.csv"; 3])
     } else {
-        let (Some(time), Some(force)) = (numbers("time"), numbers("force")) else {
+        let values = if acceleration {
+            "acceleration"
+        } else {
+            "force"
+        };
+        let (Some(time), Some(force)) = (numbers("time"), numbers(values)) else {
             errors.push(FieldError::new(
                 "measured",
-                "must hold `time` and `force` (arrays), or `csv`",
+                "must hold `time` and `force` (arrays), `csv`, or `time`, `acceleration` and \
+                 `unit`",
             ));
             return None;
         };
@@ -437,13 +476,19 @@ fn measured_of(
             Some(Value::Array(_)) => numbers("sigma"),
             Some(v) => Some(vec![v.as_f64().unwrap_or(f64::NAN); time.len()]),
         };
+        let values = if acceleration {
+            "measured.acceleration"
+        } else {
+            "measured.force"
+        };
         (
             time,
             force,
             sigma,
-            ["measured.time", "measured.force", "measured.sigma"],
+            ["measured.time", values, "measured.sigma"],
         )
     };
+    let unit = if acceleration { "the unit" } else { "N" };
     let n = time.len();
     if force.len() != n {
         errors.push(FieldError::new(
@@ -464,7 +509,7 @@ fn measured_of(
         if let Some(k) = s.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
             errors.push(FieldError::new(
                 at[2],
-                format!("entry {k} must be a finite number > 0 (N)"),
+                format!("entry {k} must be a finite number > 0 ({unit})"),
             ));
         }
     }
@@ -505,7 +550,7 @@ fn measured_of(
     if let Some(k) = force.iter().position(|f| !f.is_finite()) {
         errors.push(FieldError::new(
             at[1],
-            format!("entry {k} must be a finite force (N)"),
+            format!("entry {k} must be a finite number ({unit})"),
         ));
     } else if force.iter().all(|f| *f == 0.0) {
         errors.push(FieldError::new(
@@ -514,6 +559,17 @@ fn measured_of(
         ));
     }
     (errors.len() == before).then_some((time, force, sigma))
+}
+
+/// The m/s^2 of one unit of a measured acceleration (`None` for a measured force).
+fn acceleration_scale(value: &Value) -> Option<f64> {
+    let measured = value.get("measured")?;
+    measured.get("acceleration")?;
+    let unit: AccelerationUnit = serde_json::from_value(measured.get("unit")?.clone()).ok()?;
+    Some(match unit {
+        AccelerationUnit::StandardGravity => crate::severity::STANDARD_GRAVITY,
+        AccelerationUnit::MetresPerSecondSquared => 1.0,
+    })
 }
 
 /// The columns of `time,force[,sigma]` CSV text.

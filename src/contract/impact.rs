@@ -431,6 +431,23 @@ fn body_form_errors(
     };
     let other_names = super::fields::property_names(validator, other);
     let own_names = super::fields::property_names(validator, own);
+    // A whole body of the other form: one error, not one per missing field.
+    if validator.check(other, member, path).is_empty() {
+        let hint = match model {
+            Model::Shells => "say \"model\": \"rigid\" for rigid bodies, or give",
+            Model::Rigid => "give",
+        };
+        return vec![FieldError::new(
+            path,
+            format!(
+                "is a body of the {} model ({}), but the request's model is {}: {hint} {}",
+                other_model.name(),
+                other_names.join(", "),
+                model.name(),
+                own_names.join(", ")
+            ),
+        )];
+    }
     validator
         .check(own, member, path)
         .into_iter()

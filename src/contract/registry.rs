@@ -68,6 +68,16 @@ pub fn request_schemas() -> Map<String, Value> {
         .into_iter()
         .map(|(path, _)| Value::from(path))
         .collect();
+    // Generated clients name each member (openapi-python-client: HEAD_RADIUS for
+    // head.radius); head.mass of the rigid model would take the name of the shells' head_mass.
+    let names: Vec<Value> = fields
+        .iter()
+        .filter_map(Value::as_str)
+        .map(|path| match path {
+            "head.mass" => Value::from("RIGID_HEAD_MASS"),
+            _ => Value::from(path.to_uppercase().replace('.', "_")),
+        })
+        .collect();
     for form in ["SweepValues", "SweepOverRange"] {
         if let Some(parameter) = schemas
             .get_mut(form)
@@ -75,6 +85,7 @@ pub fn request_schemas() -> Map<String, Value> {
             .and_then(Value::as_object_mut)
         {
             parameter.insert("enum".to_owned(), Value::Array(fields.clone()));
+            parameter.insert("x-enum-varnames".to_owned(), Value::Array(names.clone()));
         }
     }
     // The keys of `vary` are the same field paths, each holding a distribution.

@@ -301,3 +301,90 @@ fn each_profile_end_is_where_a_refit_rises_by_t_squared() {
         "{checked} ends checked, {moved} moved"
     );
 }
+
+/// A rigid-body impact of the fit tests' range: a head of 3 to 6 kg, an impactor of 1 to 10
+/// kg, e_inf 1e5 to 1e7 N/m, e0 / e_inf 0.2 to 0.9, gamma 0.2 to 0.95, tau_eps 0.1 to 10 over
+/// sqrt(e_inf / m_r).
+fn random_rigid_scenario(rng: &mut Rng) -> Value {
+    let mut between = |lo: f64, hi: f64| lo + (hi - lo) * rng.unit();
+    let (m1, m2) = (between(3.0, 6.0), between(1.0, 10.0));
+    let e_inf = 10f64.powf(between(5.0, 7.0));
+    let mr = m1 * m2 / (m1 + m2);
+    json!({"model": "rigid", "head": {"mass": m1, "velocity": 0.0},
+        "impactor": {"mass": m2, "velocity": between(2.0, 8.0)},
+        "contact": {"radius": 0.03, "e0": e_inf * between(0.2, 0.9), "e_inf": e_inf,
+            "gamma": between(0.2, 0.95),
+            "tau_eps": 10f64.powf(between(-1.0, 1.0)) / (e_inf / mr).sqrt()}})
+}
+
+/// The rigid head's acceleration (g) of `scenario`'s pulse, and its peak.
+fn acceleration_pulse(scenario: &Value) -> Option<(Vec<f64>, Vec<f64>, f64)> {
+    let (time, force, peak) = pulse(scenario)?;
+    let per_newton = 1.0 / (scenario["head"]["mass"].as_f64()? * 9.80665);
+    let g = force.iter().map(|f| f * per_newton).collect();
+    Some((time, g, peak * per_newton))
+}
+
+/// The fit request of a rigid scenario's measured acceleration (g), from the start of
+/// [`fit_request`].
+fn acceleration_fit_request(scenario: &Value, time: &[f64], g: &[f64], sigma: f64) -> Value {
+    let mut request = fit_request(scenario, time, g, sigma);
+    request["measured"] = json!({"time": time, "acceleration": g, "unit": "g", "sigma": sigma});
+    request
+}
+
+/// A drop-test record: the rigid model's contact law recovered from the head's acceleration in
+/// g, noise-free (every identifiable field to 1e-5, the pulse to 1e-8 of its peak) and under
+/// 1 % noise (the residuals at the noise's level: rms / sigma within the 99.9 % band of
+/// sqrt(chi^2_(n-4) / n)).
+#[test]
+fn a_rigid_contact_law_is_recovered_from_its_acceleration_pulse() {
+    let mut rng = Rng::new(0x0031_d00d);
+    let mut noise = Rng::new(0x0031_5eed);
+    let (mut identified, mut solved) = (0, 0);
+    while solved < 12 {
+        let scenario = random_rigid_scenario(&mut rng);
+        let Some((time, g, peak)) = acceleration_pulse(&scenario) else {
+            continue;
+        };
+        solved += 1;
+        let answer = fit(&acceleration_fit_request(&scenario, &time, &g, 1e-4 * peak));
+        assert_eq!(answer["converged"], true, "{scenario}: {answer:#}");
+        // The fitted answer is a force: M1 g0 times the acceleration.
+        let per_g = scenario["head"]["mass"].as_f64().unwrap() * 9.80665;
+        let fitted = answer["fitted"]["history"]["force"].as_array().unwrap();
+        for (i, (f, a)) in fitted.iter().zip(&g).enumerate() {
+            let f = f.as_f64().unwrap() / per_g;
+            assert!(
+                (f - a).abs() <= 1e-8 * peak,
+                "{scenario}, sample {i}: fitted {f} g, data {a} g"
+            );
+        }
+        for p in answer["parameters"].as_array().unwrap() {
+            let name = p["name"].as_str().unwrap();
+            let truth = scenario["contact"][name].as_f64().unwrap();
+            let value = p["value"].as_f64().unwrap();
+            if p["identifiable"] == true {
+                identified += 1;
+                assert!(
+                    ((value - truth) / truth).abs() <= 1e-5,
+                    "{scenario}: {name} fitted {value}, true {truth}"
+                );
+            }
+        }
+        let sigma = 0.01 * peak;
+        let noisy: Vec<f64> = g.iter().map(|a| a + sigma * normal(&mut noise)).collect();
+        let answer = fit(&acceleration_fit_request(&scenario, &time, &noisy, sigma));
+        let ratio = answer["residual_rms"].as_f64().unwrap() / (sigma * per_g);
+        // chi^2 of n - 4 = 196 degrees of freedom over n = 200: mean 0.98, sd 0.099.
+        assert!(
+            (0.67f64.sqrt()..1.30f64.sqrt()).contains(&ratio),
+            "{scenario}: residual rms {ratio} sigma"
+        );
+    }
+    eprintln!("rigid, noise-free: {identified} of 48 parameters identifiable, each recovered");
+    assert!(
+        identified >= 30,
+        "only {identified} identifiable parameters"
+    );
+}

@@ -44,7 +44,8 @@ fn at<'a>(request: &'a mut Value, path: &str) -> &'a mut Value {
 fn check(request: &Value, context: &str) -> usize {
     let mut asked = request.clone();
     asked["sensitivities"] = json!(true);
-    if asked.get("head_mass").is_none() {
+    let rigid = asked["model"] == "rigid";
+    if asked.get("head_mass").is_none() && !rigid {
         asked["head_mass"] = json!(4.5);
     }
     let Some(answer) = solve(&asked) else {
@@ -58,7 +59,12 @@ fn check(request: &Value, context: &str) -> usize {
         .keys()
         .cloned()
         .collect();
-    assert_eq!(fields.len(), 18, "{context}: {fields:?}");
+    // The model's fields, and the shells' head_mass of the severity block.
+    assert_eq!(
+        fields.len(),
+        if rigid { 9 } else { 18 },
+        "{context}: {fields:?}"
+    );
     for field in &fields {
         let mut base = asked.clone();
         base.as_object_mut().unwrap().remove("sensitivities");
@@ -89,8 +95,9 @@ fn check(request: &Value, context: &str) -> usize {
                 // No derivative: only at a bound of the field, or for one body's field when
                 // the two bodies have equal damping rates (the reduced transform).
                 let derived = &answer["derived"];
-                let equal = derived["head"]["wave_damping_rate"]
-                    == derived["impactor"]["wave_damping_rate"];
+                let equal = !rigid
+                    && derived["head"]["wave_damping_rate"]
+                        == derived["impactor"]["wave_damping_rate"];
                 assert!(
                     field == "contact.gamma"
                         || field == "contact.e0"
@@ -166,6 +173,37 @@ fn random_scenarios_agree_with_central_differences() {
     }
     eprintln!("{compared} derivatives compared over {scenarios} random scenarios");
     assert!(compared > 5000, "only {compared} derivatives compared");
+}
+
+/// The rigid model over masses 0.1 to 20 kg and stiffnesses 1e4 to 1e9 N/m: d figure / d mass
+/// included, and d HIC15 / d head.mass with the head mass dividing the force.
+#[test]
+fn rigid_scenarios_agree_with_central_differences() {
+    let mut rng = Rng::new(0x5e45_1731);
+    let log_uniform = |rng: &mut Rng, a: f64, b: f64| (a.ln() + (b / a).ln() * rng.open01()).exp();
+    let mut scenarios = 0;
+    let mut compared = 0;
+    while scenarios < 40 {
+        let (m1, m2) = (
+            log_uniform(&mut rng, 0.1, 20.0),
+            log_uniform(&mut rng, 0.1, 20.0),
+        );
+        let e_inf = log_uniform(&mut rng, 1e4, 1e9);
+        let mr = m1 * m2 / (m1 + m2);
+        let head_velocity = rng.open01() * 2.0 - 1.0;
+        let request = json!({"model": "rigid",
+            "head": {"mass": m1, "velocity": head_velocity},
+            "impactor": {"mass": m2, "velocity": head_velocity + 1.0 + 9.0 * rng.open01()},
+            "contact": {"radius": 0.03, "e0": e_inf * (0.2 + 0.75 * rng.open01()), "e_inf": e_inf,
+                "gamma": 0.2 + 0.75 * rng.open01(),
+                "tau_eps": log_uniform(&mut rng, 0.03, 30.0) / (e_inf / mr).sqrt()}});
+        let n = check(&request, &format!("scenario {scenarios}: {request}"));
+        if n > 0 {
+            scenarios += 1;
+            compared += n;
+        }
+    }
+    assert!(compared > 1500, "only {compared} derivatives compared");
 }
 
 #[test]

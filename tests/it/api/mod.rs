@@ -20,6 +20,7 @@ mod overload;
 mod plots;
 mod readme;
 mod redis;
+mod rigid;
 mod roots;
 mod severity;
 mod shutdown;
