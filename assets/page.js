@@ -1,11 +1,42 @@
 // The page of head-impact: a form for POST /impact, built from the service's OpenAPI document
 // (GET /openapi.json: the numeric fields of ImpactRequest, their units, the example request as
-// defaults), the force history plot drawn by the service (Accept: image/svg+xml), the summary
-// and severity figures, a sweep tab (POST /impact/sweep, its parameters from the same document)
-// and a root-locus tab (POST /root-locus). No external resources.
+// defaults), a switch between its two models, the force history plot drawn by the service
+// (Accept: image/svg+xml), the summary and severity figures with the answer's warnings, a sweep
+// tab (POST /impact/sweep, its parameters from the same document), a root-locus tab
+// (POST /root-locus) and a fit tab (POST /fit). No external resources.
 "use strict";
 
 const $ = (id) => document.getElementById(id);
+
+// The models of POST /impact ("model"): the schema of their bodies in the document (a field of
+// the head or the impactor belongs to the models whose body schema declares it), the top-level
+// fields only they take, what their answer covers, their default root-locus range of tau_eps
+// (s) and their example request (shells: the document's ImpactRequest example).
+const MODELS = {
+  shells: {
+    body: "ShellParameters",
+    only: ["head_mass"],
+    scope: "Shock stage: microseconds, the contact domains; not a whole-impact HIC. "
+      + "The two shells answer the shock interaction only, so the severity figures describe that stage.",
+    locus: [1e-8, 1e-3],
+    example: null,
+  },
+  rigid: {
+    body: "RigidBodyParameters",
+    only: [],
+    scope: "Whole impact: rigid bodies, milliseconds. "
+      + "Head and impactor as rigid masses with the same contact law, from first touch to separation.",
+    locus: [1e-6, 1e-1],
+    example: {
+      head: { mass: 4.5, velocity: 0.0 },
+      impactor: { mass: 5.0, velocity: 5.0 },
+      contact: { radius: 0.03, e0: 400000.0, e_inf: 800000.0, gamma: 0.5, tau_eps: 0.001 },
+    },
+  },
+};
+
+/** The model of the form: "shells" or "rigid". */
+let model = "shells";
 
 // Sweep ranges that say more than 0.5x to 1.5x the current value.
 const SWEEP_RANGES = {
@@ -53,8 +84,12 @@ function show(id, value, unit) {
 // --- the contract (GET /openapi.json) --------------------------------------------------------
 
 // The request fields of the form, built from the document: path (the input's name and id,
-// as in the service's error field paths) -> { unit, schema, optional }.
+// as in the service's error field paths) -> { unit, schema, optional, models }; `models` is the
+// set of the models that take the field.
 const FIELDS = new Map();
+
+// The sweepable fields of the document (SweepOverRange.parameter), less the output grid.
+let SWEEPABLE = [];
 
 /** Why the document could not be used, in words that follow "GET /openapi.json, and ". */
 class ContractError extends Error {}
@@ -101,13 +136,19 @@ function resolve(doc, schema) {
   return schema;
 }
 
-/** The alternatives of a schema (oneOf / anyOf, flattened; allOf merged), null ones left out. */
-function variants(doc, schema) {
+/**
+ * The alternatives of a schema (oneOf / anyOf, flattened; allOf merged), null ones left out,
+ * each as [schema, models]: a reference to a model's body schema narrows `models` to that model.
+ */
+function variants(doc, schema, models) {
+  const name = schema?.$ref?.split("/").pop();
+  const own = Object.keys(MODELS).filter((m) => MODELS[m].body === name);
+  if (own.length) models = new Set(own.filter((m) => models.has(m)));
   schema = resolve(doc, schema);
   const alternatives = schema.oneOf ?? schema.anyOf;
-  if (alternatives) return alternatives.flatMap((s) => variants(doc, s));
-  if (schema.allOf) return [Object.assign({}, ...schema.allOf.map((s) => resolve(doc, s)), schema)];
-  return schema.type === "null" ? [] : [schema];
+  if (alternatives) return alternatives.flatMap((s) => variants(doc, s, models));
+  if (schema.allOf) return [[Object.assign({}, ...schema.allOf.map((s) => resolve(doc, s)), schema), models]];
+  return schema.type === "null" ? [] : [[schema, models]];
 }
 
 function types(schema) {
@@ -115,19 +156,28 @@ function types(schema) {
 }
 
 /** Every numeric leaf of `schema`, depth first in document order, into FIELDS. */
-function collectFields(doc, schema, prefix, optional) {
-  for (const variant of variants(doc, schema)) {
+function collectFields(doc, schema, prefix, optional, models) {
+  for (const [variant, within] of variants(doc, schema, models)) {
     if (variant.properties) {
       const required = variant.required ?? [];
       for (const [name, property] of Object.entries(variant.properties)) {
         const path = prefix ? `${prefix}.${name}` : name;
-        collectFields(doc, property, path, optional || !required.includes(name));
+        // A top-level field that some models alone take.
+        const only = prefix ? [] : Object.keys(MODELS).filter((m) => MODELS[m].only.includes(name));
+        const taking = only.length ? new Set(only.filter((m) => within.has(m))) : within;
+        collectFields(doc, property, path, optional || !required.includes(name), taking);
       }
-    } else if (types(variant).some((t) => t === "number" || t === "integer") && !FIELDS.has(prefix)) {
+    } else if (types(variant).some((t) => t === "number" || t === "integer")) {
+      const known = FIELDS.get(prefix);
+      if (known) {
+        for (const m of within) known.models.add(m);
+        continue;
+      }
       FIELDS.set(prefix, {
         schema: variant,
         unit: unitOf(variant.description),
         optional: optional || types(variant).includes("null"),
+        models: new Set(within),
       });
     }
   }
@@ -156,8 +206,8 @@ function defaultOf(path, field, example) {
   return stated && Number(stated[1]) === own ? own : null;
 }
 
-/** One labelled input for the field at `path`. */
-function fieldElement(path, field, value) {
+/** One labelled input for the field at `path` (its value is set by `useModel`). */
+function fieldElement(path, field) {
   const description = (field.schema.description ?? "").replace(/\s+/g, " ").trim();
   const wrapper = document.createElement("div");
   wrapper.className = "field";
@@ -175,8 +225,7 @@ function fieldElement(path, field, value) {
   input.autocomplete = "off";
   input.spellcheck = false;
   input.title = description;
-  if (value !== null) input.value = inputText(value);
-  else input.placeholder = "optional";
+  if (field.optional) input.placeholder = "optional";
   wrapper.append(label, input);
   return wrapper;
 }
@@ -187,8 +236,9 @@ function buildForm(doc) {
   const request = schemas.ImpactRequest;
   if (!request?.properties) throw new ContractError("it has no ImpactRequest schema");
   FIELDS.clear();
-  collectFields(doc, request, "", false);
+  collectFields(doc, request, "", false, new Set(Object.keys(MODELS)));
   if (FIELDS.size === 0) throw new ContractError("its ImpactRequest has no numeric field");
+  MODELS.shells.example = request.example ?? {};
   const fieldsets = [...$("scenario").querySelectorAll("fieldset[data-fields]")];
   const fieldsetOf = (path) => {
     const top = path.split(".")[0];
@@ -196,19 +246,74 @@ function buildForm(doc) {
       ?? fieldsets.find((f) => f.dataset.fields === "*");
   };
   for (const fieldset of fieldsets) fieldset.querySelectorAll(".field").forEach((f) => f.remove());
-  for (const [path, field] of FIELDS) {
-    fieldsetOf(path).append(fieldElement(path, field, defaultOf(path, field, request.example)));
-  }
+  for (const [path, field] of FIELDS) fieldsetOf(path).append(fieldElement(path, field));
 
   const parameter = schemas.SweepOverRange?.properties?.parameter ?? {};
   // The fields a sweep can vary, less the output grid (its samples and end change no force).
-  const sweepable = (parameter.enum ?? []).filter((name) => !name.startsWith("output."));
+  SWEEPABLE = (parameter.enum ?? []).filter((name) => !name.startsWith("output."));
+  const preferred = [schemas.SweepRequest?.example?.parameter, parameter.example].find((p) => SWEEPABLE.includes(p));
+  $("sweep-parameter").dataset.preferred = preferred ?? "";
+  useModel(model, exampleValues(model));
+  $("scenario").removeAttribute("aria-busy");
+}
+
+// --- the model switch ----------------------------------------------------------------------
+
+// The model-dependent inputs (the scenario's fields and the root-locus range) as each model
+// had them when the form last left it: model -> { id: text }.
+const SAVED = {};
+
+const LOCUS_INPUTS = ["tau_eps.min", "tau_eps.max"];
+
+/** The field at `path` belongs to the form's model. */
+function inModel(path) {
+  return FIELDS.get(path)?.models.has(model) ?? true;
+}
+
+/** The texts of the model-dependent inputs for `name`'s example. */
+function exampleValues(name) {
+  const values = {};
+  for (const [path, field] of FIELDS) {
+    if (!field.models.has(name)) continue;
+    const value = defaultOf(path, field, MODELS[name].example);
+    values[path] = value === null ? "" : inputText(value);
+  }
+  MODELS[name].locus.forEach((value, i) => (values[LOCUS_INPUTS[i]] = inputText(value)));
+  return values;
+}
+
+/** Shows the form of model `name` with `values`: its fields, its sweep list and its words. */
+function useModel(name, values) {
+  model = name;
+  document.body.dataset.model = name;
+  for (const radio of document.querySelectorAll('#model-switch input[type="radio"]')) radio.checked = radio.value === name;
+  for (const [path, field] of FIELDS) {
+    const input = $(path);
+    input.closest(".field").hidden = !field.models.has(name);
+    input.value = values[path] ?? "";
+  }
+  for (const id of LOCUS_INPUTS) $(id).value = values[id] ?? $(id).value;
   const select = $("sweep-parameter");
-  select.replaceChildren(...sweepable.map((name) => new Option(name, name)));
-  const preferred = [schemas.SweepRequest?.example?.parameter, parameter.example].find((p) => sweepable.includes(p));
+  const chosen = select.value;
+  const listed = SWEEPABLE.filter(inModel);
+  select.replaceChildren(...listed.map((path) => new Option(path, path)));
+  const preferred = [chosen, select.dataset.preferred].find((p) => listed.includes(p));
   if (preferred) select.value = preferred;
   onSweepParameter();
-  $("scenario").removeAttribute("aria-busy");
+}
+
+/** The radio buttons: keeps the values of the model left, shows the other's and computes it. */
+function onModel(event) {
+  const next = event.target.value;
+  if (next === model || !MODELS[next]) return;
+  const saved = {};
+  for (const [path] of FIELDS) if (inModel(path)) saved[path] = $(path).value;
+  for (const id of LOCUS_INPUTS) saved[id] = $(id).value;
+  SAVED[model] = saved;
+  for (const [box, form] of [["form-problem", "scenario"], ["sweep-problem", "sweep-form"],
+    ["locus-problem", "locus-form"], ["fit-problem", "fit-form"]]) clearProblems($(box), [$(form)]);
+  useModel(next, SAVED[next] ?? exampleValues(next));
+  solve();
 }
 
 async function loadContract() {
@@ -238,6 +343,7 @@ function contractMissing(error) {
   box.append(heading, `: its fields are read from the service's OpenAPI document, GET /openapi.json, and ${reason}. Reload the page to try again; the API is described at /docs.`);
   box.hidden = false;
   $("scenario").querySelector(".bodies").hidden = true;
+  $("model-switch").hidden = true;
   $("scenario").removeAttribute("aria-busy");
   for (const button of document.querySelectorAll('button[type="submit"]')) button.disabled = true;
   $("status").textContent = "No form: the OpenAPI document could not be read.";
@@ -261,11 +367,12 @@ function setPath(target, path, value) {
   node[keys[keys.length - 1]] = value;
 }
 
-/** The POST /impact body of the scenario form; empty fields are left out. */
+/** The POST /impact body of the scenario form: its model and fields; empty fields are left out. */
 function scenarioRequest() {
-  const body = {};
-  for (const input of $("scenario").querySelectorAll("input[name]")) {
-    if (input.value.trim() !== "") setPath(body, input.name, parsed(input.value));
+  const body = { model };
+  for (const [path, field] of FIELDS) {
+    const input = $(path);
+    if (field.models.has(model) && input.value.trim() !== "") setPath(body, path, parsed(input.value));
   }
   return body;
 }
@@ -317,7 +424,7 @@ function showProblem(text, box, forms, prefix = "") {
     message.className = "field-error";
     message.id = `error-${field}`;
     message.textContent = error.message;
-    input.closest(".field").append(message);
+    (input.closest(".field") ?? input.parentElement).append(message);
     input.setAttribute("aria-invalid", "true");
     input.setAttribute("aria-describedby", message.id);
     first ??= input;
@@ -353,8 +460,30 @@ function showSvg(container, svgText, label) {
 
 let lastBody = null;
 let lastJson = null;
+// The number of the latest solve: an answer to an earlier one (the model switched meanwhile)
+// is not shown.
+let solves = 0;
 
-function showAnswer(answer) {
+/** A probability as text: 3 significant digits, "< 1e-6" below 1e-6. */
+function probabilityText(p) {
+  return p < 1e-6 ? "< 1e-6" : significant(p, 3);
+}
+
+/** The answer's warnings, in words, under the severity figures. */
+function showWarnings(warnings) {
+  const list = $("warnings");
+  list.replaceChildren(...warnings.map((w) => {
+    const item = document.createElement("li");
+    item.dataset.code = w.code;
+    if (w.field) item.dataset.field = w.field;
+    item.title = w.field ? `${w.code} (${w.field})` : w.code;
+    item.textContent = w.message;
+    return item;
+  }));
+  $("warnings-box").hidden = warnings.length === 0;
+}
+
+function showAnswer(answer, name) {
   show("peak-force", answer.peak_force, "N");
   show("time-of-peak", answer.time_of_peak, "s");
   show("contact-duration", answer.contact_duration, "s");
@@ -374,7 +503,12 @@ function showAnswer(answer) {
     $("clip").dataset.value = "null";
   }
   show("velocity-change", severity.head_velocity_change, "m/s");
-  $("antipode").textContent = `${withUnit(severity.antipode_arrival.longitudinal, "s")}, ${withUnit(severity.antipode_arrival.transverse, "s")}`;
+  const antipode = severity.antipode_arrival;
+  $("antipode").closest("tr").hidden = !antipode;
+  $("antipode").textContent = antipode
+    ? `${withUnit(antipode.longitudinal, "s")}, ${withUnit(antipode.transverse, "s")}` : "";
+  $("model-scope").textContent = MODELS[name].scope;
+  showWarnings(answer.warnings ?? []);
   const rows = $("risk").tBodies[0];
   rows.replaceChildren();
   for (const curve of criteria.risk) {
@@ -382,9 +516,29 @@ function showAnswer(answer) {
       const row = rows.insertRow();
       row.insertCell().textContent = curve.name;
       row.insertCell().textContent = p.level;
-      row.insertCell().textContent = significant(p.probability, 3);
+      const cell = row.insertCell();
+      cell.textContent = probabilityText(p.probability);
+      cell.dataset.value = String(p.probability);
     }
   }
+  // The rigid bodies' own figures.
+  const rigid = "reduced_mass" in answer.derived;
+  $("separation").hidden = !rigid;
+  $("derived-rigid").hidden = !rigid;
+  if (!rigid) return;
+  const separation = answer.separation;
+  show("restitution", separation?.restitution ?? null, "");
+  show("head-velocity-after", separation?.head_velocity ?? null, "m/s");
+  show("impactor-velocity-after", separation?.impactor_velocity ?? null, "m/s");
+  if (!separation) {
+    for (const id of ["restitution", "head-velocity-after", "impactor-velocity-after"]) {
+      $(id).textContent = "none (the contact does not end within the horizon)";
+    }
+  }
+  show("reduced-mass", answer.derived.reduced_mass, "kg");
+  show("relaxed-frequency", answer.derived.relaxed_frequency, "rad/s");
+  show("unrelaxed-frequency", answer.derived.unrelaxed_frequency, "rad/s");
+  show("tau-sigma", answer.derived.tau_sigma, "s");
 }
 
 async function solve() {
@@ -394,9 +548,11 @@ async function solve() {
   document.body.dataset.state = "busy";
   $("status").textContent = "Computing…";
   const body = scenarioRequest();
+  const ticket = ++solves;
   $("request-body").textContent = JSON.stringify(body);
   try {
     const { response, text } = await post("/impact", body, "application/json");
+    if (ticket !== solves) return;
     if (!response.ok) {
       showProblem(text, box, [form]);
       const before = lastJson ? "; the figures below are those of the last valid request" : "";
@@ -406,15 +562,17 @@ async function solve() {
     }
     lastBody = body;
     lastJson = text;
-    showAnswer(JSON.parse(text));
+    showAnswer(JSON.parse(text), body.model);
     $("download-json").disabled = false;
     $("download-csv").disabled = false;
     // The plot is drawn from the cached answer: no second solve.
     const plot = await post("/impact", body, "image/svg+xml");
+    if (ticket !== solves) return;
     showSvg($("force-plot"), plot.text, "Contact force against time, peak and contact end marked");
     $("status").textContent = `Done (${response.headers.get("cache-status") ?? ""}).`;
     document.body.dataset.state = "done";
   } catch (error) {
+    if (ticket !== solves) return;
     $("status").textContent = `The service could not be reached: ${error}`;
     document.body.dataset.state = "problem";
   }
@@ -510,7 +668,7 @@ async function locus(event) {
   if (contact) delete contact.tau_eps; // swept
   const tau = {};
   for (const name of ["min", "max", "points"]) tau[name] = parsed($(`tau_eps.${name}`).value);
-  const body = { scenario: { head, impactor, contact }, tau_eps: tau };
+  const body = { scenario: { model, head, impactor, contact }, tau_eps: tau };
   $("locus-status").textContent = "Computing…";
   const { response, text } = await post("/root-locus", body, "application/json");
   if (!response.ok) {
@@ -566,7 +724,7 @@ async function fit(event) {
   clearProblems(box, forms);
   const fields = [...document.querySelectorAll('#fit-form input[name="fit"]:checked')].map((i) => i.value);
   const { head, impactor, contact, head_mass } = scenarioRequest();
-  const body = { head, impactor, contact, fit: fields, measured: { csv: $("measured.csv").value } };
+  const body = { model, head, impactor, contact, fit: fields, measured: { csv: $("measured.csv").value } };
   if (head_mass !== undefined) body.head_mass = head_mass;
   $("fit-status").textContent = "Fitting…";
   const { response, text } = await post("/fit", body, "application/json");
@@ -621,6 +779,9 @@ function onTabKey(event) {
 
 document.addEventListener("DOMContentLoaded", async () => {
   $("sweep-parameter").addEventListener("change", onSweepParameter);
+  for (const radio of document.querySelectorAll('#model-switch input[type="radio"]')) {
+    radio.addEventListener("change", onModel);
+  }
   $("scenario").addEventListener("submit", (event) => {
     event.preventDefault();
     solve();
@@ -646,5 +807,6 @@ document.addEventListener("DOMContentLoaded", async () => {
     return;
   }
   $("solve").disabled = false;
+  for (const radio of document.querySelectorAll('#model-switch input[type="radio"]')) radio.disabled = false;
   solve();
 });
