@@ -5,17 +5,26 @@ only) against a running head-impact server, and checks the page at GET /:
 1. the form is the served OpenAPI document's: every numeric property of ShellParameters and
    ContactParameters has a labelled input head.<p>, impactor.<p>, contact.<p> showing the unit
    of its description and prefilled with ImpactRequest.example; head_mass and output.samples
-   hold their own examples; every input has a label; the sweep's parameter list is exactly
-   SweepOverRange.parameter's enum (less output.*);
+   hold their own examples; the rigid bodies' own fields (head.mass, impactor.mass) are hidden;
+   every input has a label; the sweep's parameter list is exactly SweepOverRange.parameter's
+   enum less output.* and less the rigid bodies' own fields;
 2. on load the page computes the example and draws the force plot (one curve, 256 points);
 3. every number it shows equals the API's answer for the same request body (the exact value in
-   `data-value`, the displayed text to its 5 significant digits);
+   `data-value`, the displayed text to its 5 significant digits); it says the answer is the
+   shock stage's, shows the answer's warnings (shock_stage_only) and prints the risks below
+   1e-6 as "< 1e-6";
 4. the sweep and root-locus tabs draw their plots; the fit tab fits the example's own force
    history (CSV) back to the form's values and draws the fitted curve over the data;
-5. an invalid value (contact.gamma = 1.5, submitted with the Enter key) shows the service's
+5. switching to the rigid model shows its fields only (mass and velocity of both bodies, no
+   shell field, no head_mass), prefills and computes the rigid example (the request is exactly
+   that example with the output grid), shows its figures, separation and derived quantities as
+   the API answers them (contact in milliseconds, HIC15 437), no antipode arrival, says it is the
+   whole impact; its sweep lists head.mass and impactor.mass and no shell field and sweeps
+   head.mass, its root locus draws; switching back restores and computes the shells' values;
+6. an invalid value (contact.gamma = 1.5, submitted with the Enter key) shows the service's
    message next to that field, marks it invalid and moves the focus to it;
-6. on a 400 px wide window nothing overflows sideways;
-7. with a document that declares one more field (ShellParameters.wall_damping, and in the sweep
+7. on a 400 px wide window nothing overflows sideways;
+8. with a document that declares one more field (ShellParameters.wall_damping, and in the sweep
    enum), the page shows it in both bodies and in the sweep list and still computes; with no
    document (GET /openapi.json answering 503) the form's problem box says so and nothing can be
    submitted. Both by rewriting the page's fetch before it loads (chromedriver's CDP command
@@ -117,7 +126,7 @@ def api(app, path, body, accept="application/json"):
 
 UNITS = {
     "": 1.0, "N": 1.0, "kN": 1e3, "MN": 1e6, "s": 1.0, "ns": 1e-9, "µs": 1e-6, "ms": 1e-3,
-    "Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9, "kg": 1.0, "g": 1.0, "m/s": 1.0, "N s": 1.0, "N/m": 1.0,
+    "Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9, "kg": 1.0, "g": 1.0, "m/s": 1.0, "N s": 1.0, "N/m": 1.0, "rad/s": 1.0,
 }
 
 
@@ -141,6 +150,25 @@ FIGURES = [
     ("gsi", ["severity", "rigid_head_acceleration", "gsi"]),
     ("velocity-change", ["severity", "head_velocity_change"]),
 ]
+
+# The rigid model's own figures.
+RIGID_FIGURES = [
+    ("clip", ["severity", "rigid_head_acceleration", "clip_3ms", "continuous"]),
+    ("restitution", ["separation", "restitution"]),
+    ("head-velocity-after", ["separation", "head_velocity"]),
+    ("impactor-velocity-after", ["separation", "impactor_velocity"]),
+    ("reduced-mass", ["derived", "reduced_mass"]),
+    ("relaxed-frequency", ["derived", "relaxed_frequency"]),
+    ("unrelaxed-frequency", ["derived", "unrelaxed_frequency"]),
+    ("tau-sigma", ["derived", "tau_sigma"]),
+]
+
+# The page's example of the rigid model (the README's).
+RIGID_EXAMPLE = {
+    "head": {"mass": 4.5, "velocity": 0.0},
+    "impactor": {"mass": 5.0, "velocity": 5.0},
+    "contact": {"radius": 0.03, "e0": 400000.0, "e_inf": 800000.0, "gamma": 0.5, "tau_eps": 0.001},
+}
 
 CURVES = "return document.querySelectorAll('#{} svg polyline[stroke-width=\"5\"]').length"
 
@@ -169,10 +197,76 @@ FIELD = """
     const label = document.querySelector(`label[for="${CSS.escape(input.id)}"]`);
     return {id: input.id, value: input.value, label: label && label.textContent,
             unit: label && label.querySelector('.unit') && label.querySelector('.unit').textContent,
-            fieldset: input.closest('fieldset').dataset.fields};
+            fieldset: input.closest('fieldset').dataset.fields, hidden: input.closest('.field').hidden};
 """
 
 STATE = "const s = document.body.dataset.state; return s === 'done' || s === 'problem' ? s : null"
+
+SWEEP_OPTIONS = "return [...document.getElementById('sweep-parameter').options].map((o) => o.value)"
+
+
+def own_fields(schemas):
+    """The body fields of the shells alone and of the rigid bodies alone."""
+    shell = set(schemas["ShellParameters"]["properties"])
+    rigid = set(schemas["RigidBodyParameters"]["properties"])
+    return ({f"{b}.{p}" for b in ["head", "impactor"] for p in shell - rigid},
+            {f"{b}.{p}" for b in ["head", "impactor"] for p in rigid - shell})
+
+
+def sweep_list(schemas, excluded):
+    enum = schemas["SweepOverRange"]["properties"]["parameter"]["enum"]
+    return [p for p in enum if not p.startswith("output.") and p not in excluded]
+
+
+def value_at(answer, path):
+    for key in path:
+        answer = answer[key]
+    return answer
+
+
+def check_figures(browser, answer, figures):
+    """Every cell of `figures` shows the API's number: exactly in data-value, to 5 digits as text."""
+    for cell, path in figures:
+        expected = value_at(answer, path)
+        text, exact = browser.script(
+            "const c = document.getElementById(arguments[0]); return [c.textContent, c.dataset.value]",
+            cell)
+        assert float(exact) == expected, f"{cell}: data-value {exact}, the API says {expected}"
+        shown = shown_quantity(text)
+        assert abs(shown - expected) <= 5e-5 * abs(expected), f"{cell}: shows {text!r}, the API says {expected}"
+
+
+NOTES = """
+    const box = document.getElementById('warnings-box');
+    const rows = [...document.getElementById('risk').tBodies[0].rows];
+    return {scope: document.getElementById('model-scope').textContent,
+            warnings: box.hidden ? [] : [...box.querySelectorAll('li')].map((li) => [li.dataset.code, li.textContent]),
+            risk: rows.map((r) => [r.cells[2].textContent, r.cells[2].dataset.value]),
+            antipode: !document.getElementById('antipode').closest('tr').hidden,
+            rigid: [!document.getElementById('separation').hidden, !document.getElementById('derived-rigid').hidden]};
+"""
+
+
+def check_notes(browser, answer, scope):
+    """The words on what the model answers, the answer's warnings, the risks (< 1e-6 below 1e-6)
+    and which model's rows are shown. Returns the shown risks and warnings."""
+    notes = browser.script(NOTES)
+    assert notes["scope"].startswith(scope), f"the page says {notes['scope']!r}"
+    expected = [[w["code"], w["message"]] for w in answer["warnings"]]
+    assert notes["warnings"] == expected, f"the page warns {notes['warnings']}, the API {expected}"
+    probabilities = [p["probability"] for curve in answer["severity"]["rigid_head_acceleration"]["risk"]
+                     for p in curve["probabilities"]]
+    assert len(notes["risk"]) == len(probabilities), notes["risk"]
+    for (text, exact), p in zip(notes["risk"], probabilities):
+        assert float(exact) == p, f"risk data-value {exact}, the API says {p}"
+        if p < 1e-6:
+            assert text == "< 1e-6", f"the risk {p} shows as {text!r}"
+        else:
+            assert abs(float(text) - p) <= 5e-3 * p, f"the risk {p} shows as {text!r}"
+    rigid = "reduced_mass" in answer["derived"]
+    assert notes["antipode"] == (answer["severity"].get("antipode_arrival") is not None), notes
+    assert notes["rigid"] == [rigid, rigid], notes
+    return [text for text, _ in notes["risk"]], notes["warnings"]
 
 
 def check_form(browser, doc):
@@ -194,22 +288,28 @@ def check_form(browser, doc):
                 assert unit and field["unit"] == unit, f"{path}: unit {field['unit']!r}, the document says {unit!r}"
                 assert float(field["value"]) == example[body][name], f"{path}: {field['value']} vs {example[body][name]}"
                 assert field["fieldset"] == (body if body != "contact" else "*"), f"{path} in {field['fieldset']}"
+                assert not field["hidden"], f"{path} is hidden"
                 checked += 1
+    shell_only, rigid_only = own_fields(schemas)
+    for path in rigid_only:
+        field = browser.script(FIELD, path)
+        assert field and field["hidden"], f"{path} is shown for the shells: {field}"
     own = [("head_mass", schemas["ImpactRequest"]["properties"]["head_mass"]),
            ("output.samples", schemas["OutputGrid"]["properties"]["samples"])]
     for path, prop in own:
         field = browser.script(FIELD, path)
-        assert field and float(field["value"]) == prop["example"], f"{path}: {field}"
+        assert field and float(field["value"]) == prop["example"] and not field["hidden"], f"{path}: {field}"
         assert field["unit"] == expected_unit(prop["description"]), f"{path}: unit {field['unit']!r}"
     unlabelled = browser.script("""
         return [...document.querySelectorAll('input, select')].filter((e) =>
           !document.querySelector(`label[for="${CSS.escape(e.id)}"]`)).map((e) => e.name || e.id)""")
     assert not unlabelled, f"inputs without a label: {unlabelled}"
-    options = browser.script("return [...document.getElementById('sweep-parameter').options].map((o) => o.value)")
-    enum = [p for p in schemas["SweepOverRange"]["properties"]["parameter"]["enum"] if not p.startswith("output.")]
-    assert options == enum, f"the sweep lists {options}, the document's enum is {enum}"
+    options = browser.script(SWEEP_OPTIONS)
+    enum = sweep_list(schemas, rigid_only)
+    assert options == enum, f"the sweep lists {options}, the document's enum less the rigid fields is {enum}"
     print(f"browser-test: the form has the document's {checked} body and contact fields (units, example values),"
-          f" head_mass and output.samples; the sweep lists its {len(enum)} parameters")
+          f" head_mass and output.samples, {' '.join(sorted(rigid_only))} hidden;"
+          f" the sweep lists its {len(enum)} shells parameters")
 
 
 CHOOSE = """
@@ -307,11 +407,80 @@ def check_fit(browser):
     print(f"browser-test: the fit tab fits the example's pulse ({rows} estimates, e0 {shown}) and draws it")
 
 
+SWITCHED = """
+    return document.body.dataset.model === arguments[0] && document.body.dataset.state === 'done'
+      && JSON.parse(document.getElementById('request-body').textContent).model === arguments[0]"""
+
+REQUEST = "return JSON.parse(document.getElementById('request-body').textContent)"
+
+
+def switch_model(browser, name):
+    browser.do("POST", f"/element/{browser.element(f'input[name=model][value={name}]')}/click", {})
+    browser.wait_for(f"the {name} answer", SWITCHED.replace("arguments[0]", json.dumps(name)))
+    return browser.script(REQUEST)
+
+
+def check_rigid(browser, app, doc, shells_body):
+    """The rigid model: its fields, its example computed and shown, its sweep and locus; then
+    the shells again."""
+    schemas = doc["components"]["schemas"]
+    shell_only, rigid_only = own_fields(schemas)
+    browser.do("POST", f"/element/{browser.element('#tab-history')}/click", {})
+    body = switch_model(browser, "rigid")
+    samples = schemas["OutputGrid"]["properties"]["samples"]["example"]
+    expected_body = {"model": "rigid", **RIGID_EXAMPLE, "output": {"samples": samples}}
+    assert body == expected_body, f"the rigid request is {body}"
+    for path in sorted(shell_only | {"head_mass"}):
+        field = browser.script(FIELD, path)
+        assert field and field["hidden"], f"{path} is shown for the rigid bodies: {field}"
+    for path in sorted(rigid_only | {"head.velocity", "impactor.velocity"}):
+        field = browser.script(FIELD, path)
+        assert field and not field["hidden"] and field["unit"] in ("kg", "m/s"), f"{path}: {field}"
+
+    answer = json.loads(api(app, "/impact", json.dumps(body)))
+    check_figures(browser, answer, FIGURES + RIGID_FIGURES)
+    risks, warnings = check_notes(browser, answer, "Whole impact")
+    duration, hic = browser.script("""
+        return [document.getElementById('contact-duration').textContent, document.getElementById('hic15').textContent]""")
+    assert duration.endswith(" ms") and abs(shown_quantity(duration) - 6.29e-3) < 5e-5, duration
+    assert round(float(hic)) == 437, hic
+    print(f"browser-test: the rigid example computes (contact {duration}, HIC15 {hic},"
+          f" {len(FIGURES) + len(RIGID_FIGURES)} figures as the API's, risks {risks[0]}..{risks[-1]},"
+          f" {len(warnings)} warnings, no antipode arrival)")
+
+    browser.do("POST", f"/element/{browser.element('#tab-sweep')}/click", {})
+    options = browser.script(SWEEP_OPTIONS)
+    enum = sweep_list(schemas, shell_only | {"head_mass"})
+    assert options == enum and "head.mass" in options, f"the rigid sweep lists {options}, not {enum}"
+    low, high, unit = browser.script(CHOOSE, "head.mass")
+    assert (low, high, unit) == ("2.25", "6.75", "kg"), (low, high, unit)
+    browser.script("document.getElementById('sweep-plot').replaceChildren()")
+    browser.do("POST", f"/element/{browser.element('#sweep-form button[type=submit]')}/click", {})
+    curves = browser.wait_for("the rigid sweep plot", CURVES.format("sweep-plot"))
+    first = browser.script("return document.getElementById('sweep-table').tBodies[0].rows[0].cells[0].textContent")
+    assert curves == 5 and first == "2.25 kg", f"the rigid sweep has {curves} curves, its first value {first!r}"
+    browser.do("POST", f"/element/{browser.element('#tab-locus')}/click", {})
+    browser.script("document.getElementById('locus-plot').replaceChildren()")
+    browser.do("POST", f"/element/{browser.element('#locus-form button[type=submit]')}/click", {})
+    branches = browser.wait_for("the rigid root-locus plot", CURVES.format("locus-plot"))
+    print(f"browser-test: the rigid sweep lists {len(options)} parameters and sweeps head.mass"
+          f" ({curves} curves), the rigid locus draws {branches} branches")
+
+    browser.do("POST", f"/element/{browser.element('#tab-history')}/click", {})
+    body = switch_model(browser, "shells")
+    assert body == shells_body, f"back to the shells the request is {body}, it was {shells_body}"
+    answer = json.loads(api(app, "/impact", json.dumps(body)))
+    check_figures(browser, answer, FIGURES)
+    check_notes(browser, answer, "Shock stage")
+    print("browser-test: switching back to the shells restores and computes their values")
+
+
 def check(browser, app, screenshot):
     browser.do("POST", "/url", {"url": app + "/"})
     state = browser.wait_for("the example's answer", STATE)
     assert state == "done", f"the example did not compute: {state}"
-    check_form(browser, get_json(app, "/openapi.json"))
+    doc = get_json(app, "/openapi.json")
+    check_form(browser, doc)
     points = browser.wait_for("the force plot", """
         const curve = document.querySelectorAll('#force-plot svg polyline[stroke-width="5"]');
         return curve.length === 1 ? curve[0].getAttribute('points').trim().split(/\\s+/).length : 0""")
@@ -320,18 +489,12 @@ def check(browser, app, screenshot):
 
     body = browser.script("return document.getElementById('request-body').textContent")
     answer = json.loads(api(app, "/impact", body))
-    for cell, path in FIGURES:
-        expected = answer
-        for key in path:
-            expected = expected[key]
-        text, exact = browser.script(
-            "const c = document.getElementById(arguments[0]); return [c.textContent, c.dataset.value]",
-            cell)
-        assert float(exact) == expected, f"{cell}: data-value {exact}, the API says {expected}"
-        shown = shown_quantity(text)
-        assert abs(shown - expected) <= 5e-5 * abs(expected), f"{cell}: shows {text!r}, the API says {expected}"
+    check_figures(browser, answer, FIGURES)
     peak = browser.script("return document.getElementById('peak-force').textContent")
-    print(f"browser-test: the {len(FIGURES)} figures shown equal the API's answer (peak {peak})")
+    risks, warnings = check_notes(browser, answer, "Shock stage")
+    assert "< 1e-6" in risks and [code for code, _ in warnings] == ["shock_stage_only"], (risks, warnings)
+    print(f"browser-test: the {len(FIGURES)} figures shown equal the API's answer (peak {peak});"
+          f" {risks.count('< 1e-6')} of {len(risks)} risks show as '< 1e-6'; the warning {warnings[0][0]} is shown")
 
     browser.do("POST", f"/element/{browser.element('#tab-sweep')}/click", {})
     check_sweep_ranges(browser)
@@ -343,7 +506,7 @@ def check(browser, app, screenshot):
     branches = browser.wait_for("the root-locus plot", CURVES.format("locus-plot"))
     print(f"browser-test: the sweep tab draws {curves} curves, the locus tab {branches} branches")
     check_fit(browser)
-    browser.do("POST", f"/element/{browser.element('#tab-history')}/click", {})
+    check_rigid(browser, app, doc, json.loads(body))
 
     gamma = browser.element('[name="contact.gamma"]')
     browser.do("POST", f"/element/{gamma}/clear", {})
