@@ -1,9 +1,10 @@
 //! The project's side of the peer benchmark (`benches/peer/run.sh`).
 //!
-//! `cargo run --release --example peer_cases -- COUNT CASES_JSON BATCH_NDJSON`
+//! `cargo run --release --example peer_cases -- COUNT CASES_JSON BATCH_NDJSON [MODEL]`
 //!
-//! Builds COUNT distinct scenarios (the first reference case with impactor velocities spread
-//! over 2..6 m/s, 256 samples each) and writes them twice: as CASES_JSON for the numpy peer
+//! Builds COUNT distinct scenarios (MODEL `shells`, the default: the first reference case;
+//! `rigid`: README's whole-impact example; with impactor velocities spread over 2..6 m/s, 256
+//! samples each) and writes them twice: as CASES_JSON for the numpy peer
 //! (the physical parameters of eq. (37), the sample times over the contact and the solver's
 //! forces there, to check the peer's accuracy) and as BATCH_NDJSON, one `POST /impact` body a
 //! line, for `head-impact batch`. Then times the solver alone on them (poles, cut rule,
@@ -32,10 +33,18 @@ fn forces(case: &ImpactCase) -> (Vec<f64>, Vec<f64>) {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    if args.len() != 4 {
-        eprintln!("usage: peer_cases COUNT CASES_JSON BATCH_NDJSON");
+    if !(4..=5).contains(&args.len()) {
+        eprintln!("usage: peer_cases COUNT CASES_JSON BATCH_NDJSON [shells|rigid]");
         std::process::exit(2);
     }
+    let rigid = match args.get(4).map(String::as_str) {
+        None | Some("shells") => false,
+        Some("rigid") => true,
+        Some(other) => {
+            eprintln!("MODEL is shells or rigid, got {other}");
+            std::process::exit(2);
+        }
+    };
     let count: usize = args[1].parse().expect("COUNT");
     let reference: serde_json::Value = serde_json::from_str(CASE).expect("reference file");
     let contract = Contract::new(Limits::default());
@@ -43,7 +52,14 @@ fn main() {
     let mut peer = Vec::new();
     let mut batch = std::fs::File::create(&args[3]).expect("BATCH_NDJSON");
     for k in 0..count {
-        let mut body = reference["cases"][0]["request"].clone();
+        let mut body = if rigid {
+            serde_json::json!({"model": "rigid", "head": {"mass": 4.5, "velocity": 0.0},
+                "impactor": {"mass": 5.0, "velocity": 5.0},
+                "contact": {"radius": 0.03, "e0": 4e5, "e_inf": 8e5, "gamma": 0.5,
+                    "tau_eps": 1e-3}})
+        } else {
+            reference["cases"][0]["request"].clone()
+        };
         body["impactor"]["velocity"] = serde_json::json!(2.0 + 4.0 * k as f64 / count as f64);
         body["output"] = serde_json::json!({ "samples": SAMPLES });
         writeln!(batch, "{body}").expect("write");

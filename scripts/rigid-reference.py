@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Reference answers of the rigid-body model by a method that shares no code with the solver.
 
-    python3 scripts/rigid-reference.py [COUNT] > tests/data/rigid_cases.json   (COUNT default 40)
+    python3 scripts/rigid-reference.py [COUNT] > tests/data/rigid_cases.json   (COUNT default 100)
 
 The rigid-body law of MODEL.md ("The whole impact"), with m_r = M1 M2 / (M1 + M2) and
 dV = V02 - V01,
@@ -153,7 +153,7 @@ def answer(request):
 
 
 def main():
-    count = int(sys.argv[1]) if len(sys.argv) > 1 else 40
+    count = int(sys.argv[1]) if len(sys.argv) > 1 else 100
     rng = random.Random(31)
     cases = []
     while len(cases) < count:

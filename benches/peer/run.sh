@@ -2,7 +2,8 @@
 # The peer benchmark: the same scenarios through a vectorised numpy fixed-Talbot inversion
 # (benches/peer/talbot.py) and through the project, each pinned to one core.
 #
-#   benches/peer/run.sh [COUNT]        (COUNT distinct 256-sample scenarios, default 400)
+#   benches/peer/run.sh [COUNT] [MODEL]   (COUNT distinct 256-sample scenarios, default 400;
+#                                          MODEL shells, the default, or rigid)
 #
 # numpy is installed into a private venv (target/peer-venv). Prints a Markdown table:
 # the numpy peer per history, the solver alone per history (examples/peer_cases.rs: poles,
@@ -12,6 +13,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 count=${1:-400}
+model=${2:-shells}
 work=$(mktemp -d "${TMPDIR:-/tmp}/head-impact-peer.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 venv=target/peer-venv
@@ -21,7 +23,7 @@ fi
 "$venv/bin/python" -c 'import numpy' 2>/dev/null || "$venv/bin/pip" install -q 'numpy>=1.26,<3'
 cargo build --release -q --example peer_cases --bin head-impact
 solver=$(taskset -c 0 target/release/examples/peer_cases "$count" "$work/cases.json" \
-    "$work/batch.ndjson" | awk '/^solver_us_per_history/ {print $2}')
+    "$work/batch.ndjson" "$model" | awk '/^solver_us_per_history/ {print $2}')
 peer_out=$(taskset -c 0 "$venv/bin/python" benches/peer/talbot.py "$work/cases.json")
 numpy=$(awk '/^numpy_us_per_history/ {print $2}' <<<"$peer_out")
 deviation=$(awk '/^numpy_worst_deviation_of_peak/ {print $2}' <<<"$peer_out")
@@ -39,7 +41,7 @@ for _ in 1 2 3 4 5; do
     runs+=("$(awk -v ns=$((end - start)) -v n="$count" 'BEGIN {printf "%.2f", ns / 1e3 / n}')")
 done
 batch=$(printf '%s\n' "${runs[@]}" | sort -g | sed -n 3p)
-echo "| path (one core, $count scenarios of 256 samples) | µs per history |"
+echo "| path (one core, $count $model scenarios of 256 samples) | µs per history |"
 echo "|---|---:|"
 echo "| numpy fixed Talbot, 32 nodes (deviation from the solver: $deviation of the peak) | $numpy |"
 echo "| solver alone (examples/peer_cases.rs) | $solver |"

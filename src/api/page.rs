@@ -33,8 +33,8 @@ pub static PAGE: LazyLock<String> = LazyLock::new(|| {
     )
 });
 
-/// The page: a form for every parameter of POST /impact (prefilled with a head-to-head
-/// example, computed on load), the force history plot, the summary and severity figures,
+/// The page: a form for every parameter of POST /impact, with a switch between the shells and
+/// the rigid model (each prefilled with its own example, computed on load), the force history plot, the summary and severity figures,
 /// sweep and root-locus tabs, JSON and CSV downloads. Self-contained (no external resources).
 #[utoipa::path(
     get,

@@ -60,44 +60,46 @@ fn total_time(time: &[f64], value: &[f64], segments: &[usize], above: f64, level
 /// sup { L : holds(L) } for a condition true at min and monotone, by bisection of [min a,
 /// max a].
 ///
-/// The sorted sample values bracket the answer first (a binary search over them, each step a
-/// scan of every segment), so that a bisection level outside the bracket is decided without a
-/// scan. Between two consecutive sample values `below` < `above` every sample is <= below or
-/// >= above, so only the segments that cross the bracket (two for a single pulse) change with
-/// the level: `holds(level, crossing, above)` reads those and the time `above` (s) of the
-/// segments wholly above it.
+/// The sorted sample values bracket the answer first (a binary search over them), so that a
+/// bisection level outside the bracket is decided without a scan. Between two sample values
+/// `below` < `above` a segment wholly at or above `above` is above every level, one wholly at or
+/// below `below` under it: neither changes with the level, so `holds(level, segments, above)`
+/// reads only the segments that cross the bracket (two for a single pulse, once it is narrow)
+/// and the time `above` (s) of those wholly above it. The bracket, and with it the segments
+/// read, narrows at each step of the search.
 fn highest_level(
     time: &[f64],
     value: &[f64],
     levels: &[f64],
     holds: impl Fn(f64, &[usize], f64) -> bool,
 ) -> f64 {
-    let all: Vec<usize> = (0..value.len() - 1).collect();
+    let mut segments: Vec<usize> = (0..value.len() - 1).collect();
+    let mut wholly_above = 0.0;
     let (mut lo, mut hi) = (levels[0], levels[levels.len() - 1]);
-    if holds(hi, &all, 0.0) {
+    if holds(hi, &segments, wholly_above) {
         return hi;
     }
     // holds(levels[low]), !holds(levels[high]).
     let (mut low, mut high) = (0, levels.len() - 1);
     while high - low > 1 {
         let middle = (low + high) / 2;
-        if holds(levels[middle], &all, 0.0) {
+        if holds(levels[middle], &segments, wholly_above) {
             low = middle;
         } else {
             high = middle;
         }
+        let (below, above) = (levels[low], levels[high]);
+        segments.retain(|&k| {
+            let (p, q) = (value[k], value[k + 1]);
+            if p.min(q) >= above {
+                wholly_above += time[k + 1] - time[k];
+                false
+            } else {
+                p.max(q) > below
+            }
+        });
     }
     let (below, above) = (levels[low], levels[high]);
-    let segments: Vec<usize> = (0..value.len() - 1)
-        .filter(|&k| {
-            let (p, q) = (value[k], value[k + 1]);
-            p.min(q) <= below && p.max(q) >= above
-        })
-        .collect();
-    let wholly_above: f64 = (0..value.len() - 1)
-        .filter(|&k| value[k].min(value[k + 1]) >= above)
-        .map(|k| time[k + 1] - time[k])
-        .sum();
     let decide = |level: f64| {
         if level <= below {
             true

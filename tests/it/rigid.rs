@@ -201,9 +201,9 @@ fn gamma_one_follows_the_equations_of_motion() {
     }
 }
 
-/// Every reference case: the forces at seven times within 1e-12 of the peak, the peak and the
-/// impulse to 1e-12, the contact duration to 1e-12 relative. The time of the peak is where
-/// F' = 0 on a flat maximum, so an error e in F moves it by about sqrt(e): it is held to 1e-7.
+/// Every reference case: the forces at seven times within 1e-12 of the peak; the peak, the
+/// impulse, the time of the peak and the contact duration to 1e-12 relative (both methods find
+/// the time of the peak as the zero of F', not as the top of F).
 #[test]
 fn the_rigid_reference_cases_match_an_independent_inversion() {
     let data: Value = serde_json::from_str(
@@ -215,7 +215,10 @@ fn the_rigid_reference_cases_match_an_independent_inversion() {
     )
     .unwrap();
     let cases = data["cases"].as_array().unwrap();
-    assert!(cases.len() >= 40);
+    assert!(cases.len() >= 100);
+    // The largest error of each figure: peak, impulse, time of peak, duration (relative), forces
+    // (of the peak).
+    let mut worst = [0.0f64; 5];
     for (k, case) in cases.iter().enumerate() {
         let expected = &case["expected"];
         let mut request = case["request"].clone();
@@ -225,6 +228,9 @@ fn the_rigid_reference_cases_match_an_independent_inversion() {
         let context = format!("case {k}: {}", case["request"]);
         let figure = |name: &str| answer[name].as_f64().unwrap();
         let want = |name: &str| expected[name].as_f64().unwrap();
+        for (i, name) in ["peak_force", "impulse", "time_of_peak"].iter().enumerate() {
+            worst[i] = worst[i].max(((figure(name) - want(name)) / want(name)).abs());
+        }
         assert!(
             (figure("peak_force") - peak).abs() <= 1e-12 * peak,
             "peak {} against {peak}: {context}",
@@ -237,7 +243,7 @@ fn the_rigid_reference_cases_match_an_independent_inversion() {
             want("impulse")
         );
         assert!(
-            (figure("time_of_peak") - want("time_of_peak")).abs() <= 1e-7 * want("time_of_peak"),
+            (figure("time_of_peak") - want("time_of_peak")).abs() <= 1e-12 * want("time_of_peak"),
             "time_of_peak {} against {}: {context}",
             figure("time_of_peak"),
             want("time_of_peak")
@@ -245,6 +251,7 @@ fn the_rigid_reference_cases_match_an_independent_inversion() {
         match expected["contact_duration"].as_f64() {
             Some(duration) => {
                 let got = answer["contact_duration"].as_f64().expect(&context);
+                worst[3] = worst[3].max(((got - duration) / duration).abs());
                 assert!(
                     (got - duration).abs() <= 1e-12 * duration,
                     "contact_duration {got} against {duration}: {context}"
@@ -254,10 +261,21 @@ fn the_rigid_reference_cases_match_an_independent_inversion() {
         }
         let forces = numbers(&answer["history"]["force"]);
         for (i, (got, want)) in forces.iter().zip(numbers(&expected["forces"])).enumerate() {
+            worst[4] = worst[4].max((got - want).abs() / peak);
             assert!(
                 (got - want).abs() <= 1e-12 * peak,
                 "F(t{i}) {got} against {want}: {context}"
             );
         }
     }
+    eprintln!(
+        "{} rigid cases: peak {:.1e}, impulse {:.1e}, time of peak {:.1e}, duration {:.1e} \
+         relative; forces {:.1e} of the peak",
+        cases.len(),
+        worst[0],
+        worst[1],
+        worst[2],
+        worst[3],
+        worst[4]
+    );
 }
