@@ -209,3 +209,22 @@ async fn the_model_and_the_masses_are_in_the_cache_key() {
     let other = app.post_impact(heavier.to_string()).await;
     assert!(status(&other).contains("miss"));
 }
+
+#[tokio::test]
+async fn a_batch_mixes_the_models_item_by_item() {
+    let app = spawn_app().await;
+    let shells: Value = serde_json::from_str(&case_body(0)).unwrap();
+    let mut mixed = rigid();
+    mixed["head"]["radius"] = json!(0.08);
+    let body = json!([shells, rigid(), mixed]).to_string();
+    let response = app.post_batch(body, None).await;
+    assert_eq!(response.status(), 200);
+    let answer: Value = response.json().await.unwrap();
+    let items = answer.as_array().unwrap();
+    assert_eq!(codes(&items[0]["result"]), ["shock_stage_only"]);
+    assert!(items[1]["result"]["separation"].is_object());
+    assert_eq!(error_fields(&items[2]["problem"]), ["head.radius"]);
+    // The same rigid answer as POST /impact, byte for byte once parsed.
+    let single: Value = app.post_impact(rigid().to_string()).await.json().await.unwrap();
+    assert_eq!(items[1]["result"], single);
+}
