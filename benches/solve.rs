@@ -2,9 +2,9 @@
 //! force history on a uniform grid over the contact), with 256 and 4096 samples: the figures
 //! of the solver issue. `impact`: the whole computation behind POST /impact for the same
 //! requests, severity block and response assembly included (serialization excluded), and
-//! `impact/256+sensitivities` with the sensitivities block as well, and `impact/256-rigid` for
-//! README's whole-impact example (`"model": "rigid"`, a 5 kg impactor at 5 m/s on a 4.5 kg
-//! head), which issue 31 asks to be no slower than `impact/256`.
+//! `impact/256+sensitivities` with the sensitivities block as well. `solve/256-rigid` and
+//! `impact/256-rigid`: the same for README's whole-impact example (`"model": "rigid"`, a 5 kg
+//! impactor at 5 m/s on a 4.5 kg head), to compare with `solve/256` and `impact/256`.
 //! `parse`: one POST /impact body (the first reference case) to its validated computation:
 //! the JSON parse, the check against the published schema and the domain's rules.
 //! `serialize/256`: the answer of `impact/256` to the exact bytes of its 200 body, as the
@@ -30,6 +30,16 @@ fn request(samples: usize) -> ImpactCase {
         .expect("valid request")
 }
 
+/// README's whole-impact example with 256 samples.
+fn rigid_request() -> ImpactCase {
+    let rigid = serde_json::json!({"model": "rigid", "head": {"mass": 4.5, "velocity": 0.0},
+        "impactor": {"mass": 5.0, "velocity": 5.0},
+        "contact": {"radius": 0.03, "e0": 4e5, "e_inf": 8e5, "gamma": 0.5, "tau_eps": 1e-3},
+        "output": {"samples": 256}});
+    ImpactRequest::validate(&rigid, &Contract::new(Limits::default()).validator)
+        .expect("valid request")
+}
+
 /// Poles, cut rule, summary and `samples` forces over the contact: what the solver issue asks.
 fn solve_only(request: &ImpactCase, samples: usize) -> Vec<f64> {
     let solution = Solution::new(request.scenario()).expect("solves");
@@ -50,6 +60,10 @@ fn solve(c: &mut Criterion) {
             b.iter(|| solve_only(black_box(req), samples))
         });
     }
+    let rigid = rigid_request();
+    group.bench_function("256-rigid", |b| {
+        b.iter(|| solve_only(black_box(&rigid), 256))
+    });
     group.finish();
     let mut group = c.benchmark_group("impact");
     for samples in [256, 4096] {
@@ -64,12 +78,7 @@ fn solve(c: &mut Criterion) {
     group.bench_function("256+sensitivities", |b| {
         b.iter(|| head_impact::service::impact(black_box(&req)).expect("solves"))
     });
-    let rigid = serde_json::json!({"model": "rigid", "head": {"mass": 4.5, "velocity": 0.0},
-        "impactor": {"mass": 5.0, "velocity": 5.0},
-        "contact": {"radius": 0.03, "e0": 4e5, "e_inf": 8e5, "gamma": 0.5, "tau_eps": 1e-3},
-        "output": {"samples": 256}});
-    let req = ImpactRequest::validate(&rigid, &Contract::new(Limits::default()).validator)
-        .expect("valid request");
+    let req = rigid_request();
     group.bench_function("256-rigid", |b| {
         b.iter(|| head_impact::service::impact(black_box(&req)).expect("solves"))
     });

@@ -225,6 +225,11 @@ async fn a_batch_mixes_the_models_item_by_item() {
     assert!(items[1]["result"]["separation"].is_object());
     assert_eq!(error_fields(&items[2]["problem"]), ["head.radius"]);
     // The same rigid answer as POST /impact, byte for byte once parsed.
-    let single: Value = app.post_impact(rigid().to_string()).await.json().await.unwrap();
+    let single: Value = app
+        .post_impact(rigid().to_string())
+        .await
+        .json()
+        .await
+        .unwrap();
     assert_eq!(items[1]["result"], single);
 }
