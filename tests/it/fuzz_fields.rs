@@ -94,6 +94,15 @@ fn numbers_of(request: &Value) -> [f64; N] {
 
 /// Values that probe the floating-point range and each field's bounds near `base`.
 fn probes(base: f64, others: &[f64; N]) -> Vec<f64> {
+    // Bounds: thickness < radius, contact radius <= the smaller shell radius, e_inf >= e0.
+    probes_near(
+        base,
+        &[others[0], others[6], others[0].min(others[6]), others[13]],
+    )
+}
+
+/// [`probes`] with the bounds between fields given: `bounds`, each +- one ulp.
+fn probes_near(base: f64, bounds: &[f64]) -> Vec<f64> {
     let mut v = vec![
         f64::NAN,
         -f64::NAN,
@@ -123,19 +132,12 @@ fn probes(base: f64, others: &[f64; N]) -> Vec<f64> {
         base * 1e150,
         base * 1e-150,
     ];
-    // Bounds: Poisson's ratio (-1, 0.5), gamma (0, 1], thickness < radius, contact radius <=
-    // the smaller shell radius, e_inf >= e0; and the base value itself, each +- one ulp.
-    let bounds = [
-        -1.0,
-        0.5,
-        1.0,
-        base,
-        others[0],
-        others[6],
-        others[0].min(others[6]),
-        others[13],
-    ];
-    for b in bounds {
+    // Bounds: Poisson's ratio (-1, 0.5), gamma (0, 1], the base value itself and those between
+    // fields, each +- one ulp.
+    for b in [-1.0, 0.5, 1.0, base]
+        .into_iter()
+        .chain(bounds.iter().copied())
+    {
         v.extend([b, b.next_up(), b.next_down()]);
     }
     v
@@ -364,6 +366,128 @@ fn head_mass_and_output_options_at_the_probes() {
     }
     eprintln!(
         "head mass and output probes: {} rejected, {} solved, {} refused",
+        tally.rejected, tally.solved, tally.refused
+    );
+    assert!(tally.rejected > 0 && tally.solved > 0);
+}
+
+/// The rigid model's fields, in the order of its key.
+fn rigid_fields() -> &'static [head_impact::domain::Field] {
+    Model::Rigid.fields()
+}
+
+/// Fields whose rules a change of a rigid `field` can break: its own, the closing speed, the
+/// representable E / M and tau_sigma.
+fn rigid_may_be_named(field: &str) -> Vec<String> {
+    let mut named = vec![field.to_owned()];
+    named.extend(
+        [
+            "impactor.velocity",
+            "head.mass",
+            "contact.e_inf",
+            "contact.gamma",
+        ]
+        .map(str::to_owned),
+    );
+    named
+}
+
+/// Builds and solves a rigid scenario whose `mutated` fields (indices of [`rigid_fields`]) were
+/// changed.
+fn check_rigid(numbers: &[f64], mutated: &[usize], tally: &mut Tally) {
+    let paths: Vec<&str> = rigid_fields().iter().map(|f| f.path()).collect();
+    let context = format!(
+        "rigid {:?}",
+        mutated
+            .iter()
+            .map(|&i| (paths[i], numbers[i], numbers[i].to_bits()))
+            .collect::<Vec<_>>()
+    );
+    let built = catch_unwind(|| Scenario::from_values(Model::Rigid, numbers))
+        .unwrap_or_else(|_| panic!("{context}: a constructor panicked"));
+    match built {
+        Err(errors) => {
+            assert!(!errors.is_empty(), "{context}");
+            let allowed: Vec<String> = mutated
+                .iter()
+                .flat_map(|&i| rigid_may_be_named(paths[i]))
+                .collect();
+            for e in &errors {
+                assert!(allowed.contains(&e.field), "{context}: unrelated {e}");
+                assert!(
+                    !e.message.is_empty() && e.message.len() < 400,
+                    "{context}: {e}"
+                );
+            }
+            tally.rejected += 1;
+        }
+        Ok(scenario) => {
+            let request = ImpactCase::new(scenario, OutputSpec::default());
+            check_solve(&request, &context, tally);
+        }
+    }
+}
+
+/// The first ten cases of tests/data/rigid_cases.json as numbers of the rigid fields.
+fn rigid_bases() -> Vec<Vec<f64>> {
+    let data: Value = serde_json::from_str(include_str!("../data/rigid_cases.json")).unwrap();
+    data["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .take(10)
+        .map(|case| {
+            rigid_fields()
+                .iter()
+                .map(|f| {
+                    let (body, name) = f.path().split_once('.').unwrap();
+                    case["request"][body][name].as_f64().unwrap()
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The rigid model at every probe of every field, and at random bits in several: never a panic
+/// or a hang, and either errors naming a field the change feeds, a finite answer, or a refusal.
+#[test]
+fn rigid_fields_at_every_probe_and_random_bits_are_rejected_by_name_or_solved_finite() {
+    let mut tally = Tally::default();
+    let bases = rigid_bases();
+    // contact.e0 is the bound of contact.e_inf.
+    let e0 = rigid_fields()
+        .iter()
+        .position(|&f| f == head_impact::domain::Field::ContactE0)
+        .unwrap();
+    for base in &bases {
+        for field in 0..base.len() {
+            for probe in probes_near(base[field], &[base[e0]]) {
+                let mut numbers = base.clone();
+                numbers[field] = probe;
+                check_rigid(&numbers, &[field], &mut tally);
+            }
+        }
+    }
+    let mut rng = Rng::new(0x31_2545_f491);
+    for _ in 0..1000 {
+        let mut numbers = bases[rng.below(bases.len())].clone();
+        let mut mutated = Vec::new();
+        for _ in 0..=rng.below(3) {
+            let field = rng.below(numbers.len());
+            numbers[field] = match rng.below(3) {
+                0 => f64::from_bits(rng.next_u64()),
+                1 => {
+                    let sign = if rng.below(4) == 0 { -1.0 } else { 1.0 };
+                    sign * numbers[field] * 10f64.powf(60.0 * rng.open01() - 30.0)
+                }
+                _ => numbers[field] * (0.5 + 1.5 * rng.open01()),
+            };
+            mutated.push(field);
+        }
+        check_rigid(&numbers, &mutated, &mut tally);
+    }
+    eprintln!(
+        "rigid probes and rounds: {} rejected, {} solved, {} refused",
         tally.rejected, tally.solved, tally.refused
     );
     assert!(tally.rejected > 0 && tally.solved > 0);
