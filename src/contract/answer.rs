@@ -26,8 +26,10 @@ pub struct ImpactResponse {
     /// contact oscillation.
     #[schema(example = 1.4543e-4)]
     pub horizon: f64,
-    /// The force history at the requested times; F = 0 after the contact ends.
-    pub history: History,
+    /// The force history at the requested times; F = 0 after the contact ends. Absent from a
+    /// summary answer (`"history": false`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub history: Option<History>,
     /// Derived physical quantities of the two bodies and the contact, by model.
     pub derived: ModelDerivedResponse,
     /// Every pole of the Laplace-transformed contact force on the principal sheet
@@ -106,7 +108,11 @@ const FIXED_BYTES: usize = 16 * 1024;
 /// solved: what the answer-size limits (`limits.max_answer_bytes`) and the answer memory
 /// budget weigh a request by.
 pub fn answer_bytes_bound(case: &crate::domain::ImpactCase) -> usize {
-    largest_answer_bytes(case.output().times_count())
+    largest_answer_bytes(if case.history() {
+        case.output().times_count()
+    } else {
+        0
+    })
 }
 
 /// [`answer_bytes_bound`] of any answer whose history has `samples` times.
@@ -123,7 +129,10 @@ impl ImpactResponse {
     /// # Errors
     /// The answer cannot be serialized (a bug).
     pub fn to_json(&self) -> serde_json::Result<Vec<u8>> {
-        let numbers = self.history.time.len() + self.history.force.len();
+        let numbers = self
+            .history
+            .as_ref()
+            .map_or(0, |h| h.time.len() + h.force.len());
         let mut body = Vec::with_capacity(4096 + NUMBER_BYTES * numbers);
         serde_json::to_writer(&mut body, self)?;
         // The cache weighs bodies by length: spare capacity would be memory it does not count.

@@ -74,6 +74,13 @@ pub struct ImpactRequest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(example = false)]
     pub sensitivities: Option<bool>,
+    /// Whether the answer carries `history` (no unit). Default true; false answers the figures,
+    /// derived quantities, poles, severity (and sensitivities) without it: a summary answer,
+    /// whose severity criteria are computed as they are with it. Excludes `output` (the
+    /// history's times). Part of the cache key.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(example = true)]
+    pub history: Option<bool>,
 }
 
 /// A POST /roots request, and the scenario of POST /root-locus: model, head, impactor and
@@ -627,6 +634,14 @@ impl ImpactRequest {
     pub fn validate(value: &Value, validator: &Validator) -> Result<ImpactCase, Vec<FieldError>> {
         let mut errors = validator.check("ImpactRequest", value, "");
         let scenario = scenario_of(value, "", validator, &mut errors);
+        if value.get("history") == Some(&Value::Bool(false))
+            && value.get("output").is_some_and(|o| !o.is_null())
+        {
+            errors.push(FieldError::new(
+                "output",
+                "gives the times of the history, which \"history\": false leaves out",
+            ));
+        }
         if model_of(value) == Some(Model::Rigid) && value.get("head_mass").is_some() {
             errors.push(FieldError::new(
                 "head_mass",
@@ -661,7 +676,8 @@ impl ImpactRequest {
         };
         Ok(ImpactCase::new(scenario, output)
             .with_head_mass(head_mass)
-            .with_sensitivities(self.sensitivities == Some(true)))
+            .with_sensitivities(self.sensitivities == Some(true))
+            .with_history(self.history != Some(false)))
     }
 
     /// The request of a domain computation (the inverse of validation).
@@ -683,9 +699,10 @@ impl ImpactRequest {
             head,
             impactor,
             contact: ContactParameters::of(scenario.contact()),
-            output: Some(output),
+            output: case.history().then_some(output),
             head_mass: (!rigid).then(|| case.head_mass().kilograms()),
             sensitivities: case.sensitivities().then_some(true),
+            history: (!case.history()).then_some(false),
         }
     }
 }

@@ -80,7 +80,7 @@ impl SweepResult {
             time_of_peak: answer.time_of_peak,
             contact_duration: answer.contact_duration,
             impulse: answer.impulse,
-            history: history.then(|| answer.history.clone()),
+            history: answer.history.clone().filter(|_| history),
         }
     }
 }

@@ -40,6 +40,8 @@ impl OutputSpec {
 
 /// The key word of a request that asks for the sensitivities block.
 const SENSITIVITIES_TAG: u64 = 0x5e45_1717_0000_0001;
+/// The key word of a request whose answer leaves out the history (a summary answer).
+const SUMMARY_TAG: u64 = 0x5e45_1717_0000_0003;
 
 /// A validated `POST /impact` computation: the scenario, the output options and the head mass.
 ///
@@ -52,6 +54,8 @@ pub struct ImpactCase {
     pub(crate) head_mass: HeadMass,
     /// Whether the answer carries the sensitivities block.
     pub(crate) sensitivities: bool,
+    /// Whether the answer carries the force history (false: a summary answer).
+    pub(crate) history: bool,
 }
 
 /// The mass of the head as a rigid body (kg), for the severity figures of `POST /impact`.
@@ -105,7 +109,16 @@ impl ImpactCase {
             output,
             head_mass,
             sensitivities: false,
+            history: true,
         }
+    }
+    /// The same request with the history in the answer (or left out: a summary answer).
+    pub fn with_history(self, history: bool) -> Self {
+        Self { history, ..self }
+    }
+    /// Whether the answer carries the force history.
+    pub fn history(&self) -> bool {
+        self.history
     }
     /// The same request with the sensitivities block asked for (or not).
     pub fn with_sensitivities(self, sensitivities: bool) -> Self {
@@ -158,6 +171,7 @@ impl ImpactCase {
             // A word only when asked for: the keys without it stay those of the answers
             // already cached (in Redis too).
             .chain(self.sensitivities.then_some(SENSITIVITIES_TAG))
+            .chain((!self.history).then_some(SUMMARY_TAG))
     }
 }
 

@@ -189,7 +189,10 @@ fn weight(key: &ImpactCase, value: &Answer) -> u32 {
             let response = &solved.response;
             solved.body.len()
                 + std::mem::size_of::<Solved>()
-                + (response.history.time.len() + response.history.force.len())
+                + response
+                    .history
+                    .as_ref()
+                    .map_or(0, |h| h.time.len() + h.force.len())
                     * std::mem::size_of::<f64>()
                 + response.poles.len() * 2 * std::mem::size_of::<f64>()
         }

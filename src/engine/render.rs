@@ -30,7 +30,12 @@ pub enum Encoding {
 pub async fn impact(encoding: Encoding, solved: Arc<Solved>) -> Result<Bytes, Problem> {
     tokio::task::spawn_blocking(move || {
         let answer = &solved.response;
-        let History { time, force } = &answer.history;
+        let Some(History { time, force }) = &answer.history else {
+            return Err(Problem::invalid(vec![crate::domain::FieldError::new(
+                "history",
+                "is false, but this answer is the force history (svg, csv)",
+            )]));
+        };
         if encoding == Encoding::Csv {
             return Ok(Bytes::from(plot::force_history_csv(time, force)));
         }

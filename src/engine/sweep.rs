@@ -33,7 +33,7 @@ pub async fn answer(
         SweepRequest::from_json_slice(b, &parser.contract().validator).map_err(Problem::from)
     })
     .await?;
-    // The plot draws the histories, which every cached answer holds anyway.
+    // The plot draws the histories, which every cached full answer holds.
     let svg = encoding == Encoding::Svg;
     let history = sweep.history() || svg;
     let parameter = sweep.parameter().to_owned();
@@ -60,7 +60,17 @@ pub async fn answer(
     let (values, jobs): (Vec<f64>, Vec<_>) = sweep
         .into_points()
         .into_iter()
-        .map(|p| (p.value, p.request.map_err(Problem::invalid)))
+        // A base's `"history": false` holds only where the sweep answers no history.
+        .map(|p| {
+            let request = p.request.map(|case| {
+                if history {
+                    case.with_history(true)
+                } else {
+                    case
+                }
+            });
+            (p.value, request.map_err(Problem::invalid))
+        })
         .unzip();
     let reports = solve_in_order(engine, jobs).await;
     let tier = all_hits(&reports);

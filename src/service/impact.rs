@@ -34,39 +34,22 @@ pub fn impact(request: &ImpactCase) -> Result<ImpactResponse, SolveError> {
     let scenario = request.scenario();
     let solution = solver::Solution::new(scenario)?;
     let summary = solution.summary()?;
-    let (time, force) = match request.output() {
-        OutputSpec::Grid { samples, t_end } => {
-            let end = t_end.unwrap_or(summary.contact_duration.unwrap_or(summary.horizon));
-            let step = end / (*samples as f64 - 1.0);
-            let time: Vec<f64> = (0..*samples)
-                .map(|k| {
-                    if k + 1 == *samples {
-                        end
-                    } else {
-                        k as f64 * step
-                    }
-                })
-                .collect();
-            let force = solution.force_on_grid(step, *samples, summary.contact_duration);
-            (time, force)
-        }
-        OutputSpec::Times(times) => {
-            let force = times
-                .iter()
-                .map(|&t| solution.contact_force(t, summary.contact_duration))
-                .collect();
-            (times.clone(), force)
-        }
-    };
-    if force.iter().any(|f| !f.is_finite()) {
-        return Err(SolveError::NonFinite("force history"));
-    }
+    // A summary answer (`"history": false`) computes no history: the severity criteria take
+    // their own resampling.
+    let history = request
+        .history()
+        .then(|| history(request, &solution, &summary))
+        .transpose()?;
     // The default history is the resampling the severity criteria start from.
-    let resampled = matches!(
-        request.output(),
-        OutputSpec::Grid { samples, t_end: None } if *samples == contact_pulse::RESAMPLING
-    )
-    .then_some(&force[..]);
+    let resampled = history
+        .as_ref()
+        .filter(|_| {
+            matches!(
+                request.output(),
+                OutputSpec::Grid { samples, t_end: None } if *samples == contact_pulse::RESAMPLING
+            )
+        })
+        .map(|h| &h.force[..]);
     let severity = impact_severity(request, &solution, &summary, resampled)?;
     if let Some(figure) = severity.first_non_finite() {
         return Err(SolveError::NonFinite(figure));
@@ -82,7 +65,7 @@ pub fn impact(request: &ImpactCase) -> Result<ImpactResponse, SolveError> {
         contact_duration: summary.contact_duration,
         impulse: summary.impulse,
         horizon: summary.horizon,
-        history: History { time, force },
+        history,
         derived: scenario.derived().into(),
         poles,
         sensitivities: request.sensitivities().then(|| {
@@ -114,6 +97,42 @@ fn separation(scenario: &Scenario, summary: &solver::Summary) -> Option<Separati
         head_velocity,
         impactor_velocity,
     })
+}
+
+/// The force history at the request's output times.
+fn history(
+    request: &ImpactCase,
+    solution: &solver::Solution,
+    summary: &solver::Summary,
+) -> Result<History, SolveError> {
+    let (time, force) = match request.output() {
+        OutputSpec::Grid { samples, t_end } => {
+            let end = t_end.unwrap_or(summary.contact_duration.unwrap_or(summary.horizon));
+            let step = end / (*samples as f64 - 1.0);
+            let time: Vec<f64> = (0..*samples)
+                .map(|k| {
+                    if k + 1 == *samples {
+                        end
+                    } else {
+                        k as f64 * step
+                    }
+                })
+                .collect();
+            let force = solution.force_on_grid(step, *samples, summary.contact_duration);
+            (time, force)
+        }
+        OutputSpec::Times(times) => {
+            let force = times
+                .iter()
+                .map(|&t| solution.contact_force(t, summary.contact_duration))
+                .collect();
+            (times.clone(), force)
+        }
+    };
+    if force.iter().any(|f: &f64| !f.is_finite()) {
+        return Err(SolveError::NonFinite("force history"));
+    }
+    Ok(History { time, force })
 }
 
 /// The `severity` block of `POST /impact`: criteria of a = F / head_mass on the continuous

@@ -126,13 +126,9 @@ fn answer(
     let n = case.time.len();
     let p = case.fit.len();
     let dof = n - p;
-    let residual: Vec<f64> = fitted
-        .history
-        .force
-        .iter()
-        .zip(&case.force)
-        .map(|(f, y)| f - y)
-        .collect();
+    // The fitted answer is at the measured times, with its history.
+    let force = fitted.history.as_ref().map_or(&[][..], |h| &h.force[..]);
+    let residual: Vec<f64> = force.iter().zip(&case.force).map(|(f, y)| f - y).collect();
     let ssr: f64 = residual.iter().map(|r| r * r).sum();
     let mean = case.force.iter().sum::<f64>() / n as f64;
     let sst: f64 = case.force.iter().map(|y| (y - mean) * (y - mean)).sum();

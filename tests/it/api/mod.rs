@@ -26,5 +26,6 @@ mod severity;
 mod shutdown;
 mod slow_clients;
 mod streamed;
+mod summary;
 mod sweep;
 mod uncertainty;
