@@ -66,6 +66,14 @@ pub struct SweepResult {
     /// for a contact that pushes.
     #[schema(example = 0.015834818303195834)]
     pub impulse: f64,
+    /// HIC15 of the head's acceleration, `severity.rigid_head_acceleration.hic15.value` of the
+    /// point's /impact answer, dimensionless by convention (1). Range: >= 0.
+    #[schema(example = 0.87355)]
+    pub hic15: f64,
+    /// Peak acceleration of the head, `severity.rigid_head_acceleration.peak_acceleration.value`,
+    /// in multiples of g0 = 9.80665 m/s^2 (g). Range: >= 0.
+    #[schema(example = 240.94)]
+    pub peak_acceleration: f64,
     /// The force history at the base's output times (time in s, force in N); only when the
     /// sweep asks for `"history": true`.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -80,6 +88,12 @@ impl SweepResult {
             time_of_peak: answer.time_of_peak,
             contact_duration: answer.contact_duration,
             impulse: answer.impulse,
+            hic15: answer.severity.rigid_head_acceleration.hic15.value,
+            peak_acceleration: answer
+                .severity
+                .rigid_head_acceleration
+                .peak_acceleration
+                .value,
             history: answer.history.clone().filter(|_| history),
         }
     }

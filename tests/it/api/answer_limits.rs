@@ -201,7 +201,17 @@ async fn a_client_that_sends_everything_before_reading_gets_every_line() {
         .unwrap();
     let text = String::from_utf8_lossy(&answer);
     let results = text.matches("\"result\"").count();
-    assert_eq!(results, lines, "every line answered");
+    // The lines that are not results, to say what happened instead.
+    let others: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with('{') && !l.contains("\"result\""))
+        .take(3)
+        .map(|l| &l[..l.len().min(400)])
+        .collect();
+    assert_eq!(
+        results, lines,
+        "every line answered; not a result: {others:?}"
+    );
 }
 
 /// The server process runs with glibc's mmap threshold fixed (`src/cli/allocator.rs`): it
