@@ -124,9 +124,17 @@ async fn sweeps_and_uncertainty_vary_the_masses() {
         .collect();
     assert!(peaks.windows(2).all(|w| w[0] < w[1]), "{peaks:?}");
     // The point at the base's own mass carries the base's severity figures.
-    let base: Value = app.post_impact(rigid().to_string()).await.json().await.unwrap();
+    let base: Value = app
+        .post_impact(rigid().to_string())
+        .await
+        .json()
+        .await
+        .unwrap();
     let criteria = &base["severity"]["rigid_head_acceleration"];
-    assert_eq!(answer["points"][1]["result"]["hic15"], criteria["hic15"]["value"]);
+    assert_eq!(
+        answer["points"][1]["result"]["hic15"],
+        criteria["hic15"]["value"]
+    );
     assert_eq!(
         answer["points"][1]["result"]["peak_acceleration"],
         criteria["peak_acceleration"]["value"]
