@@ -199,14 +199,28 @@ async fn a_client_that_sends_everything_before_reading_gets_every_line() {
         .await
         .expect("the answer within 120 s")
         .unwrap();
-    let text = String::from_utf8_lossy(&answer);
-    let results = text.matches("\"result\"").count();
-    // The lines that are not results, to say what happened instead.
-    let others: Vec<&str> = text
+    // The body without the chunked framing, whose size lines may fall inside any line.
+    let split = answer
+        .windows(4)
+        .position(|w| w == b"\r\n\r\n")
+        .expect("a response head");
+    let head = String::from_utf8_lossy(&answer[..split]).to_lowercase();
+    assert!(head.starts_with("http/1.1 200"), "{head}");
+    let body = if head.contains("transfer-encoding: chunked") {
+        crate::common::dechunk(&answer[split + 4..])
+    } else {
+        answer[split + 4..].to_vec()
+    };
+    let text = String::from_utf8_lossy(&body);
+    let answered: Vec<Value> = text
         .lines()
-        .filter(|l| l.starts_with('{') && !l.contains("\"result\""))
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l:.200}")))
+        .collect();
+    let results = answered.iter().filter(|a| a["result"].is_object()).count();
+    let others: Vec<&Value> = answered
+        .iter()
+        .filter(|a| !a["result"].is_object())
         .take(3)
-        .map(|l| &l[..l.len().min(400)])
         .collect();
     assert_eq!(
         results, lines,

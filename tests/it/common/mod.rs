@@ -16,7 +16,7 @@ pub use binary::{
 pub use cases::{case_body, cases, edited_case, near_lip_cases};
 pub use metrics::metric_in;
 pub use problem::{assert_problem, assert_problem_body, error_fields};
-pub use server::{read_response, spawn_app, spawn_app_with, test_settings, TestApp};
+pub use server::{dechunk, read_response, spawn_app, spawn_app_with, test_settings, TestApp};
 
 /// The checks of the default contract (the limits of `config/default.toml`).
 pub fn validator() -> &'static head_impact::contract::check::Validator {
