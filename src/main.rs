@@ -43,6 +43,24 @@ enum Command {
         #[arg(default_value = "-")]
         file: PathBuf,
     },
+    /// Solve a parameter study: each row of a CSV table (FILE, or - for stdin) is an /impact
+    /// scenario, its header naming field paths (impactor.velocity, contact.gamma, ...) set over
+    /// the base request; write the table of inputs and figures (peak_force, contact_duration,
+    /// impulse, hic15, hic36, the AIS risks, ..., warnings, problem), as POST /impact/study
+    /// answers it, in the order of the rows. A bad row is answered in its `problem` column. Exit
+    /// 0 when every row was answered, 1 on an I/O error, 2 when a file cannot be opened or the
+    /// table's header or the base is refused (the problem JSON on stderr).
+    Study {
+        /// CSV table of scenarios, or - for standard input.
+        file: PathBuf,
+        /// JSON file of the base request (a POST /impact body, possibly partial) the rows are
+        /// set into.
+        #[arg(long, value_name = "FILE")]
+        base: Option<PathBuf>,
+        /// Where the results go (default: standard output).
+        #[arg(short, long, value_name = "FILE")]
+        output: Option<PathBuf>,
+    },
     /// Fit contact fields to a measured pulse (a POST /fit body from FILE, or - for stdin);
     /// print the exact body POST /fit answers. Invalid input or a solver refusal: the problem
     /// JSON on stderr, exit status 2.
@@ -88,6 +106,13 @@ fn main() -> ExitCode {
             Ok(s) => {
                 cli::allocator::with_fixed_mmap_threshold();
                 cli::batch::run(&s, &file)
+            }
+            Err(code) => code,
+        },
+        Command::Study { file, base, output } => match settings(cli.config.as_deref()) {
+            Ok(s) => {
+                cli::allocator::with_fixed_mmap_threshold();
+                cli::study::run(&s, &file, base.as_deref(), output.as_deref())
             }
             Err(code) => code,
         },

@@ -32,6 +32,7 @@ pub mod routes;
 pub mod server;
 pub mod severity;
 pub mod state;
+pub mod study;
 pub mod sweep;
 pub mod uncertainty;
 

@@ -79,6 +79,12 @@ pub fn document(limits: &Limits) -> Value {
         schemas.insert(name, schema);
     }
     limits.apply(schemas);
+    // The study's columns, from the table that writes them.
+    if let Some(Value::String(description)) =
+        document.pointer_mut("/paths/~1impact~1study/post/responses/200/description")
+    {
+        description.push_str(&super::study::columns_description());
+    }
     document
 }
 

@@ -5,7 +5,9 @@
 //! served undocumented or documented unserved.
 
 use super::state::AppState;
-use super::{batch, fit, impact, locus, operations, page, roots, severity, sweep, uncertainty};
+use super::{
+    batch, fit, impact, locus, operations, page, roots, severity, study, sweep, uncertainty,
+};
 use utoipa_axum::router::UtoipaMethodRouter;
 use utoipa_axum::routes;
 
@@ -30,6 +32,7 @@ pub fn operations() -> Vec<(Guard, UtoipaMethodRouter<AppState>)> {
         (Cached, routes!(impact::impact_csv)),
         (Counted, routes!(batch::batch)),
         (Counted, routes!(batch::batch_ndjson)),
+        (Counted, routes!(study::study)),
         (Counted, routes!(sweep::sweep)),
         (Counted, routes!(sweep::sweep_svg)),
         (Counted, routes!(uncertainty::uncertainty)),

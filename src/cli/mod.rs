@@ -4,6 +4,8 @@
 pub mod allocator;
 pub mod batch;
 pub mod fit;
+pub mod progress;
+pub mod study;
 
 /// The multi-threaded runtime of `serve` and `batch`, its blocking pool bounded by
 /// `blocking_threads` (under tokio's own bound, 512, the pool grows, and glibc gives each of its

@@ -21,6 +21,7 @@ pub mod request;
 pub mod roots;
 pub mod severity;
 pub(crate) mod shown;
+pub mod study;
 pub mod sweep;
 pub mod uncertainty;
 

@@ -10,7 +10,7 @@
 //! | [`cache`], [`redis_tier`] | the response cache of `/impact` answers, in memory and in Redis |
 //! | [`permits`] | work under the solver permits, on the blocking pool or inline; panics caught |
 //! | [`jobs`] | many `/impact` computations of one request, in chunks on every free permit |
-//! | [`impact`], [`batch`], [`streamed`], [`sweep`], [`uncertainty`] | the operations that go through the cache |
+//! | [`impact`], [`batch`], [`streamed`], [`study`], [`sweep`], [`uncertainty`] | the operations that go through the cache |
 //! | [`render`] | SVG and CSV of the typed answers |
 //! | [`offload`] | large bodies parsed off the async workers |
 //! | [`metrics`], [`histogram`], [`process`] | the counters, latency histograms and `process_*` figures |
@@ -33,6 +33,7 @@ pub mod redis_tier;
 pub mod render;
 pub mod spool;
 pub mod streamed;
+pub mod study;
 pub mod sweep;
 pub mod uncertainty;
 

@@ -138,6 +138,11 @@ fn millis(d: Duration) -> u64 {
 }
 
 impl Watch {
+    /// Progress made now (a byte of the body read).
+    pub fn touch(&self) {
+        self.progress.touch();
+    }
+
     /// `future`'s output, or why the stream ends first: its deadline, or no progress for the
     /// idle timeout (progress made while waiting moves that deadline on).
     ///
@@ -289,7 +294,7 @@ where
     if let Some(why) = &cut {
         let last = BatchItemFailed {
             index: first_unread,
-            problem: stream_cut(first_unread, why.clone()),
+            problem: stream_cut(first_unread, "lines", why.clone()),
         };
         let mut line = serde_json::to_vec(&last).unwrap_or_default();
         line.push(b'\n');

@@ -14,6 +14,7 @@ pub mod roots;
 pub mod sampling;
 pub mod sensitivities;
 pub mod severity;
+pub mod study;
 pub mod sweep;
 pub mod uncertainty;
 pub mod warnings;

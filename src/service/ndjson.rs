@@ -112,15 +112,16 @@ pub fn line_too_large(limit: usize) -> Problem {
     )
 }
 
-/// The last line of a stream cut short: the lines from `first_unread` on were not answered.
-pub fn stream_cut(first_unread: usize, why: StreamCut) -> Problem {
+/// The last line of a stream cut short: the lines (or rows: `items` names them) from
+/// `first_unread` on were not answered.
+pub fn stream_cut(first_unread: usize, items: &str, why: StreamCut) -> Problem {
     match why {
         StreamCut::Timeout { limit_ms } => Problem::new(
             408,
             ProblemKind::Timeout,
             "The stream took too long",
             format!(
-                "the stream did not end within {limit_ms} ms (server.stream_timeout_ms); lines from index {first_unread} on were not answered"
+                "the stream did not end within {limit_ms} ms (server.stream_timeout_ms); {items} from index {first_unread} on were not answered"
             ),
         ),
         StreamCut::Idle { limit_ms } => Problem::new(
@@ -128,11 +129,11 @@ pub fn stream_cut(first_unread: usize, why: StreamCut) -> Problem {
             ProblemKind::Timeout,
             "The stream made no progress",
             format!(
-                "no byte of the body arrived and no answer line was taken for {limit_ms} ms (server.stream_idle_timeout_ms); lines from index {first_unread} on were not answered"
+                "no byte of the body arrived and no answer line was taken for {limit_ms} ms (server.stream_idle_timeout_ms); {items} from index {first_unread} on were not answered"
             ),
         ),
         StreamCut::Unreadable(error) => Problem::unreadable_body(format!(
-            "{error}; lines from index {first_unread} on were not answered"
+            "{error}; {items} from index {first_unread} on were not answered"
         )),
     }
 }

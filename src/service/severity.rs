@@ -2,9 +2,24 @@
 
 use crate::contract::answer::{CriteriaResponse, FilterResponse, SeverityResponse};
 use crate::contract::severity::{SeverityCase, SeverityInput};
-use crate::contract::Problem;
+use crate::contract::{Contract, Problem, Request};
 use crate::domain::FieldError;
 use crate::severity;
+
+/// Parses, validates and answers one request body: the exact bytes of a 200 answer of
+/// `POST /severity`, or the problem it would answer.
+///
+/// # Errors
+/// The [`Problem`] of a malformed (400) or invalid (422) body.
+pub fn severity_body(body: &[u8], contract: &Contract) -> Result<Vec<u8>, Problem> {
+    let request =
+        crate::contract::severity::SeverityRequest::from_json_slice(body, &contract.validator)?;
+    let response = severity(&request)?;
+    serde_json::to_vec(&response).map_err(|e| {
+        tracing::error!(error = %e, "cannot serialize the answer");
+        Problem::internal()
+    })
+}
 
 /// The answer of `POST /severity` for a validated request.
 ///

@@ -16,6 +16,8 @@ use crate::math::normal_cdf;
 pub struct RiskCurve {
     /// Short name.
     pub name: &'static str,
+    /// Identifier in column names (`prasad_mertz`): lower case, underscores.
+    pub id: &'static str,
     /// Where the curve and its coefficients are published.
     pub citation: &'static str,
     /// The HIC variant the curve is fitted to.
@@ -36,6 +38,7 @@ pub enum CurveForm {
 /// The Prasad-Mertz curves.
 pub const PRASAD_MERTZ: RiskCurve = RiskCurve {
     name: "Prasad-Mertz logistic",
+    id: "prasad_mertz",
     citation: "Prasad P., Mertz H. J., The position of the United States delegation to the ISO \
                Working Group 6 on the use of HIC in the automotive environment, SAE Technical \
                Paper 851246 (1985); the form with the 200/HIC term, as used by NHTSA",
@@ -53,6 +56,7 @@ pub const PRASAD_MERTZ: RiskCurve = RiskCurve {
 /// The NHTSA lognormal curves of the 2008 US NCAP.
 pub const NHTSA_LOGNORMAL: RiskCurve = RiskCurve {
     name: "NHTSA lognormal (2008 NCAP)",
+    id: "nhtsa_lognormal",
     citation: "NHTSA, Consumer Information; New Car Assessment Program (the 2008 upgrade of \
                the US NCAP), Federal Register, July 2008: head injury risk from HIC15",
     hic_window: "HIC15",

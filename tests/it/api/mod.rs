@@ -26,6 +26,7 @@ mod severity;
 mod shutdown;
 mod slow_clients;
 mod streamed;
+mod study;
 mod summary;
 mod sweep;
 mod uncertainty;

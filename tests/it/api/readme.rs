@@ -126,7 +126,10 @@ async fn the_curl_examples_answer_the_figures_readme_shows() {
     let examples: Vec<usize> = (0..blocks.len())
         .filter(|&at| {
             let (info, body) = &blocks[at];
-            info == "sh" && body.contains("curl") && body.contains("/impact")
+            info == "sh"
+                && body.contains("curl")
+                && body.contains("/impact")
+                && !body.contains("/impact/study")
         })
         .collect();
     assert!(
@@ -348,4 +351,67 @@ fn readme_stays_a_short_guide() {
         size <= 15 * 1024,
         "README.md is {size} bytes; move details to docs/"
     );
+}
+
+/// README's study example, run as a shell script against the server (its `head-impact` the
+/// binary of this build): the command line and the route write the same table, and the excerpt
+/// after it is the start of each of its lines.
+#[tokio::test]
+async fn the_study_example_runs_and_answers_what_readme_shows() {
+    let readme = readme();
+    let blocks = fenced_blocks(&readme);
+    let at = blocks
+        .iter()
+        .position(|(info, body)| info == "sh" && body.contains("/impact/study"))
+        .expect("README.md: a ```sh block of the study example");
+    let app = spawn_app().await;
+    let dir = std::env::temp_dir().join(format!("head-impact-readme-study-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let script = blocks[at]
+        .1
+        .replace("http://localhost:8080", &app.address)
+        .replace(
+            "head-impact study",
+            &format!("{} study", crate::common::BIN),
+        );
+    let cwd = dir.clone();
+    let out = tokio::task::spawn_blocking(move || {
+        std::process::Command::new("bash")
+            .args(["-euo", "pipefail", "-c", &script])
+            .current_dir(cwd)
+            .output()
+            .unwrap()
+    })
+    .await
+    .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let results = std::fs::read_to_string(dir.join("results.csv")).unwrap();
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout),
+        results,
+        "curl's table is the CLI's"
+    );
+    let (info, excerpt) = &blocks[at + 1];
+    assert_eq!(
+        info, "text",
+        "README.md: the block after the study example is its excerpt"
+    );
+    let lines: Vec<&str> = results.lines().collect();
+    assert_eq!(
+        excerpt.lines().count(),
+        lines.len(),
+        "one excerpt line per table line"
+    );
+    for (shown, line) in excerpt.lines().zip(&lines) {
+        let shown = shown.strip_suffix("...").unwrap_or(shown);
+        assert!(
+            line.starts_with(shown),
+            "README shows {shown}, the table has {line}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
