@@ -1,0 +1,182 @@
+//! `head_impact._head_impact`: the engine of the service and the command line, called from
+//! Python in process. Each function takes the bytes of a request (the JSON body of the HTTP
+//! operation, or a CSV table) and answers `(status, bytes)`: 200 and the exact body the
+//! operation answers, or the problem's status and its JSON. The computation runs with the GIL
+//! released; a study runs on every core through the engine's cache and solver permits.
+//! `head_impact/__init__.py` turns these into dicts, numpy arrays, DataFrames and exceptions.
+
+#![forbid(unsafe_code)]
+
+use bytes::Bytes;
+use head_impact::config::Settings;
+use head_impact::contract::study::StudyBase;
+use head_impact::contract::{Contract, Problem};
+use head_impact::engine::streamed::{StreamBounds, ANSWERS_QUEUED};
+use head_impact::engine::study as engine_study;
+use head_impact::engine::{Encoding, Engine};
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+use pyo3::types::PyBytes;
+use std::convert::Infallible;
+use std::sync::OnceLock;
+
+/// Bytes of a table handed to the study's reader at a time.
+const CHUNK_BYTES: usize = 256 * 1024;
+
+/// What every call shares: the runtime and the engine, built once from the embedded defaults
+/// (and the `HEAD_IMPACT_<SECTION>__<KEY>` environment variables) on first use.
+struct Shared {
+    runtime: tokio::runtime::Runtime,
+    engine: Engine,
+    contract: Contract,
+}
+
+static SHARED: OnceLock<Result<Shared, String>> = OnceLock::new();
+
+fn shared() -> PyResult<&'static Shared> {
+    SHARED
+        .get_or_init(|| {
+            let settings = Settings::from_env(None).map_err(|e| e.to_string())?;
+            let runtime = tokio::runtime::Builder::new_multi_thread()
+                .enable_all()
+                .max_blocking_threads(settings.blocking_threads())
+                .build()
+                .map_err(|e| format!("cannot start the runtime: {e}"))?;
+            let engine = {
+                let _inside = runtime.enter();
+                Engine::new(&settings)
+            };
+            Ok(Shared {
+                runtime,
+                engine,
+                contract: Contract::new(settings.request_limits()),
+            })
+        })
+        .as_ref()
+        .map_err(|e| PyRuntimeError::new_err(format!("head-impact: {e}")))
+}
+
+/// `(200, body)` or `(status, problem JSON)`.
+fn answered(py: Python<'_>, result: Result<Vec<u8>, Problem>) -> (u16, Py<PyBytes>) {
+    match result {
+        Ok(body) => (200, PyBytes::new(py, &body).unbind()),
+        Err(problem) => (
+            problem.status,
+            PyBytes::new(py, &problem.to_json()).unbind(),
+        ),
+    }
+}
+
+/// POST /impact: `(status, body)` for a request body.
+#[pyfunction]
+fn impact(py: Python<'_>, body: &[u8]) -> PyResult<(u16, Py<PyBytes>)> {
+    let shared = shared()?;
+    let result =
+        py.allow_threads(|| head_impact::service::impact::solve_body(body, &shared.contract));
+    Ok(answered(py, result))
+}
+
+/// POST /fit: `(status, body)` for a request body.
+#[pyfunction]
+fn fit(py: Python<'_>, body: &[u8]) -> PyResult<(u16, Py<PyBytes>)> {
+    let shared = shared()?;
+    let result = py.allow_threads(|| head_impact::service::fit::fit_body(body, &shared.contract));
+    Ok(answered(py, result))
+}
+
+/// POST /severity: `(status, body)` for a request body.
+#[pyfunction]
+fn severity(py: Python<'_>, body: &[u8]) -> PyResult<(u16, Py<PyBytes>)> {
+    let shared = shared()?;
+    let result =
+        py.allow_threads(|| head_impact::service::severity::severity_body(body, &shared.contract));
+    Ok(answered(py, result))
+}
+
+/// POST /impact/uncertainty (JSON): `(status, body)` for a request body.
+#[pyfunction]
+fn uncertainty(py: Python<'_>, body: &[u8]) -> PyResult<(u16, Py<PyBytes>)> {
+    let shared = shared()?;
+    let body = Bytes::copy_from_slice(body);
+    let result = py.allow_threads(|| {
+        shared.runtime.block_on(async {
+            head_impact::engine::uncertainty::answer(&shared.engine, body, Encoding::Json)
+                .await
+                .map(|(answer, _tier)| answer.to_vec())
+        })
+    });
+    Ok(answered(py, result))
+}
+
+/// POST /impact/study: `(status, CSV table)` for a CSV table and the JSON of its base (empty:
+/// none).
+#[pyfunction]
+fn study(py: Python<'_>, table: &[u8], base: &[u8]) -> PyResult<(u16, Py<PyBytes>)> {
+    let shared = shared()?;
+    let result = py.allow_threads(|| {
+        shared
+            .runtime
+            .block_on(study_table(&shared.engine, table, base))
+    });
+    Ok(answered(py, result))
+}
+
+/// The whole answer of a study of `table` over `base`.
+async fn study_table(engine: &Engine, table: &[u8], base: &[u8]) -> Result<Vec<u8>, Problem> {
+    let base = StudyBase::from_json_slice(base)?;
+    let chunks: Vec<Result<Bytes, Infallible>> = table
+        .chunks(CHUNK_BYTES)
+        .map(|c| Ok(Bytes::copy_from_slice(c)))
+        .collect();
+    let watch = StreamBounds::none().start();
+    let opened = engine_study::open(
+        futures_util::stream::iter(chunks),
+        base,
+        engine.line_limit(),
+        &watch,
+    )
+    .await?;
+    let (answers, mut lines) = tokio::sync::mpsc::channel(ANSWERS_QUEUED);
+    let running = tokio::spawn(opened.run(engine.clone(), watch, answers));
+    let mut out = Vec::with_capacity(table.len() * 8);
+    while let Some(line) = lines.recv().await {
+        out.extend_from_slice(&line.bytes);
+    }
+    match running.await {
+        Ok(end) if end.cut.is_none() => Ok(out),
+        _ => Err(Problem::internal()),
+    }
+}
+
+/// The columns of a study's answer after its inputs: `(name, unit, meaning)` of each figure
+/// column, in order (then `warnings` and `problem`).
+#[pyfunction]
+fn figure_columns() -> Vec<(String, &'static str, String)> {
+    head_impact::contract::study::figure_columns()
+        .into_iter()
+        .map(|c| (c.name, c.unit, c.meaning))
+        .collect()
+}
+
+/// The input columns a study may have: `(field path, unit)` of each.
+#[pyfunction]
+fn input_columns() -> Vec<(&'static str, &'static str)> {
+    head_impact::contract::study::input_columns()
+        .into_iter()
+        .map(|c| (c.path, c.unit))
+        .collect()
+}
+
+/// The module.
+#[pymodule]
+fn _head_impact(module: &Bound<'_, PyModule>) -> PyResult<()> {
+    module.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    module.add_function(wrap_pyfunction!(impact, module)?)?;
+    module.add_function(wrap_pyfunction!(fit, module)?)?;
+    module.add_function(wrap_pyfunction!(severity, module)?)?;
+    module.add_function(wrap_pyfunction!(uncertainty, module)?)?;
+    module.add_function(wrap_pyfunction!(study, module)?)?;
+    module.add_function(wrap_pyfunction!(figure_columns, module)?)?;
+    module.add_function(wrap_pyfunction!(input_columns, module)?)?;
+    Ok(())
+}
