@@ -6,11 +6,14 @@
 FROM rust:1.95-slim-bookworm AS builder
 WORKDIR /src
 # Dependencies first, built against stub sources (the library, the binary and every [[bench]]
-# of Cargo.toml): a source edit then rebuilds only this crate.
+# of Cargo.toml): a source edit then rebuilds only this crate. The workspace's other member, the
+# Python module, is not built here: its manifest (and a stub source) only lets Cargo load the
+# workspace.
 COPY Cargo.toml Cargo.lock ./
-RUN mkdir -p src benches \
+COPY python/Cargo.toml python/
+RUN mkdir -p src benches python/src \
     && echo 'fn main() {}' > src/main.rs \
-    && touch src/lib.rs \
+    && touch src/lib.rs python/src/lib.rs \
     && for bench in $(awk '/^\[\[bench\]\]/ {b = 1; next} b && /^name/ {gsub(/"/, "", $3); print $3; b = 0}' Cargo.toml); do \
          echo 'fn main() {}' > "benches/$bench.rs"; \
        done \
