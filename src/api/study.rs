@@ -11,7 +11,7 @@ use super::documented::PostErrors;
 use super::negotiate::CSV_CONTENT_TYPE;
 use super::state::{AppState, InFlight};
 use crate::contract::study::{figure_columns, input_columns, StudyBase, TRAILING_COLUMNS};
-use crate::contract::Problem;
+use crate::contract::{Problem, RequestError};
 use crate::domain::FieldError;
 use crate::engine::spool;
 use crate::engine::streamed::{self, Progress, StreamBounds};
@@ -51,7 +51,7 @@ use tokio::sync::mpsc;
             headers(
                 ("x-request-id" = String, description = "The request's id (the client's, or a new UUID).")
             )),
-        (status = 422, description = "The table's header is missing, names a column that is not a field of an /impact request (`header.<name>`, the message listing the columns allowed) or repeats one; the query's `base` is not a JSON object or asks for output, a history or sensitivities (`base`, `base.output`, ...); or the query has another parameter than `base` (`invalid-request`).",
+        (status = 422, description = "The table's header is missing, names a column that is not a field of an /impact request (`header.<name>`, the message listing the columns allowed) or repeats one; the query's `base` is not JSON (`query.base`), not a JSON object or asks for output, a history or sensitivities (`base`, `base.output`, ...); or the query has another parameter than `base` (`query.<name>`) (`invalid-request`).",
             body = Problem, content_type = "application/problem+json"),
         PostErrors,
     )
@@ -103,8 +103,8 @@ pub async fn study(State(state): State<AppState>, request: Request) -> Response 
 /// The base of the query string: its `base` parameter (absent: an empty base).
 ///
 /// # Errors
-/// 400 when `base` is not JSON, 422 when it is not an acceptable base or when the query has
-/// another parameter.
+/// 422 naming `query.base` when it is not JSON, `base...` when it is not an acceptable base,
+/// `query.<name>` for another parameter.
 fn base_of(query: Option<&str>) -> Result<StudyBase, Problem> {
     let mut base = None;
     let mut errors = Vec::new();
@@ -123,7 +123,19 @@ fn base_of(query: Option<&str>) -> Result<StudyBase, Problem> {
     if !errors.is_empty() {
         return Err(Problem::invalid(errors));
     }
-    StudyBase::from_json_slice(base.unwrap_or_default().as_bytes())
+    let base = base.unwrap_or_default();
+    // A query that is not JSON is a fault of the parameter, not of the body.
+    if let Err(RequestError::Syntax(message)) =
+        crate::contract::request::parse_json(base.as_bytes())
+    {
+        if !base.trim().is_empty() {
+            return Err(Problem::invalid(vec![FieldError::new(
+                "query.base",
+                format!("must be the JSON of a base request, URL-encoded: {message}"),
+            )]));
+        }
+    }
+    StudyBase::from_json_slice(base.as_bytes())
 }
 
 /// The columns of a study's answer, for the OpenAPI document: `name (unit): meaning` a line.

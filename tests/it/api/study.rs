@@ -334,6 +334,17 @@ async fn a_base_that_asks_for_what_a_table_cannot_hold_is_refused() {
         .unwrap();
     let problem = assert_problem(response, 422).await;
     assert_eq!(error_fields(&problem), ["query.bse"]);
+    let url = format!("{}/impact/study?base=%7Bnot%20json", app.address);
+    let response = app
+        .client
+        .post(url)
+        .header("content-type", "text/csv")
+        .body(TABLE)
+        .send()
+        .await
+        .unwrap();
+    let problem = assert_problem(response, 422).await;
+    assert_eq!(error_fields(&problem), ["query.base"]);
 }
 
 #[tokio::test]
