@@ -47,31 +47,37 @@ def median_time(run, runs):
     return statistics.median(times), times
 
 
-figures = {"rows": len(table)}
-figures["python"], figures["python_runs"] = median_time(solve, RUNS)
-assert (solve(table)["problem"] == "").all()
+def main():
+    # Worker processes import this file: the work runs only in the main one.
+    figures = {"rows": len(table)}
+    figures["python"], figures["python_runs"] = median_time(solve, RUNS)
+    assert (solve(table)["problem"] == "").all()
 
-import dask.dataframe as dd  # noqa: E402
-import distributed  # noqa: E402
+    import dask.dataframe as dd
+    import distributed
 
-single = solve(table)
-meta = single.iloc[:0]
-for workers in (1, 2):
-    with distributed.LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        env={"HEAD_IMPACT_SOLVER__MAX_CONCURRENT": "1"},
-    ) as cluster, distributed.Client(cluster) as client:
-        client.wait_for_workers(workers)
-        client.run(lambda: head_impact.study([{"impactor.velocity": 5.0}], base=base))
+    single = solve(table)
+    meta = single.iloc[:0]
+    for workers in (1, 2):
+        with distributed.LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            env={"HEAD_IMPACT_SOLVER__MAX_CONCURRENT": "1"},
+        ) as cluster, distributed.Client(cluster) as client:
+            client.wait_for_workers(workers)
+            client.run(lambda: head_impact.study([{"impactor.velocity": 5.0}], base=base))
 
-        def run(rows):
-            frame = dd.from_pandas(rows, npartitions=8)
-            return frame.map_partitions(solve, meta=meta).compute()
+            def run(rows):
+                frame = dd.from_pandas(rows, npartitions=8)
+                return frame.map_partitions(solve, meta=meta).compute()
 
-        figures[f"dask_{workers}"], figures[f"dask_{workers}_runs"] = median_time(run, RUNS)
-        # The cluster's rows are the single process's.
-        pd.testing.assert_frame_equal(run(table).sort_index(), single, check_exact=True)
-print(json.dumps(figures))
+            figures[f"dask_{workers}"], figures[f"dask_{workers}_runs"] = median_time(run, RUNS)
+            # The cluster's rows are the single process's.
+            pd.testing.assert_frame_equal(run(table).sort_index(), single, check_exact=True)
+    print(json.dumps(figures))
+
+
+if __name__ == "__main__":
+    main()

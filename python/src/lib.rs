@@ -37,7 +37,10 @@ fn shared() -> PyResult<&'static Shared> {
     SHARED
         .get_or_init(|| {
             let settings = Settings::from_env(None).map_err(|e| e.to_string())?;
+            // As many async workers as solver permits: a process kept to one core
+            // (`solver.max_concurrent = 1`, one Dask worker a core) runs no idle spinners.
             let runtime = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(settings.solver_concurrency().max(1))
                 .enable_all()
                 .max_blocking_threads(settings.blocking_threads())
                 .build()
