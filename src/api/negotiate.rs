@@ -1,5 +1,5 @@
 //! Content negotiation on `Accept` (RFC 9110 section 12.5.1) for the operations that answer
-//! more than JSON: POST /impact (JSON, SVG, CSV), /impact/sweep, /impact/uncertainty and
+//! more than JSON: POST /impact and /impact/sweep (JSON, SVG, CSV), /impact/uncertainty and
 //! /root-locus (JSON, SVG).
 
 use crate::contract::Problem;
@@ -17,8 +17,10 @@ pub const CSV_CONTENT_TYPE: &str = "text/csv; charset=utf-8; header=present";
 
 /// What POST /impact answers, in the order of preference when `Accept` ties.
 pub const IMPACT: &[&str] = &[JSON, SVG, CSV];
-/// What POST /impact/sweep, POST /impact/uncertainty and POST /root-locus answer.
+/// What POST /impact/uncertainty and POST /root-locus answer.
 pub const PLOTTED: &[&str] = &[JSON, SVG];
+/// What a sweep answers: JSON, the plot, or the table of its points' figures.
+pub const SWEPT: &[&str] = &[JSON, SVG, CSV];
 /// Media type of the streamed batch answer: one JSON object per line.
 pub const NDJSON: &str = "application/x-ndjson";
 /// What POST /impact/batch answers, in order of preference.

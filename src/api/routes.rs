@@ -35,6 +35,7 @@ pub fn operations() -> Vec<(Guard, UtoipaMethodRouter<AppState>)> {
         (Counted, routes!(study::study)),
         (Counted, routes!(sweep::sweep)),
         (Counted, routes!(sweep::sweep_svg)),
+        (Counted, routes!(sweep::sweep_csv)),
         (Counted, routes!(uncertainty::uncertainty)),
         (Counted, routes!(uncertainty::uncertainty_svg)),
         (Counted, routes!(roots::roots)),

@@ -1,5 +1,6 @@
-//! `POST /impact/sweep` (JSON) and `POST /impact/sweep/svg` (every point's history in one
-//! plot): one scenario for many values of one of its fields.
+//! `POST /impact/sweep` (JSON), `POST /impact/sweep/svg` (every point's history in one plot)
+//! and `POST /impact/sweep/csv` (the table of the points' figures): one scenario for many
+//! values of one of its fields.
 //!
 //! Each point is the `base` request with the swept field set to the point's value, validated
 //! and solved exactly as `POST /impact` would (through the same cache, so a repeated point is a
@@ -8,7 +9,7 @@
 use super::cache_status::with_cache_status;
 use super::documented::{NotAcceptable, PostErrors};
 use super::extract::JsonBody;
-use super::negotiate::{self, SVG};
+use super::negotiate::{self, CSV, SVG};
 use super::represent;
 use super::state::AppState;
 use crate::contract::many::SweepResponse;
@@ -23,7 +24,8 @@ use axum::response::{IntoResponse, Response};
 /// A value the contract rejects fails only its own point, with the problem `POST /impact`
 /// would answer (its `errors` name the field, e.g. `contact.gamma`). Faults of the sweep
 /// itself, or of the base on any other field (an error every point shares), are a 422 for the
-/// whole request. `Accept: image/svg+xml` answers as `POST /impact/sweep/svg` does.
+/// whole request. `Accept: image/svg+xml` answers as `POST /impact/sweep/svg` does, `Accept:
+/// text/csv` as `POST /impact/sweep/csv`.
 #[utoipa::path(
     post,
     path = "/impact/sweep",
@@ -50,7 +52,7 @@ pub async fn sweep(
     headers: HeaderMap,
     body: Result<JsonBody, Problem>,
 ) -> Response {
-    let response = match negotiate::choose(&headers, negotiate::PLOTTED) {
+    let response = match negotiate::choose(&headers, negotiate::SWEPT) {
         Ok(media) => answered(&state, body, media).await,
         Err(problem) => problem.into_response(),
     };
@@ -80,6 +82,32 @@ pub async fn sweep(
 )]
 pub async fn sweep_svg(State(state): State<AppState>, body: Result<JsonBody, Problem>) -> Response {
     answered(&state, body, SVG).await
+}
+
+/// The figures of every point of a sweep as a CSV table.
+///
+/// One line per value, in order: the swept field's value (its column named by the field's
+/// path), then the figure columns of `POST /impact/study` (peak force ... the AIS risks),
+/// `warnings` and `problem` (empty, or why that point has no figures). A sweep's `history` is
+/// not answered in the table.
+#[utoipa::path(
+    post,
+    path = "/impact/sweep/csv",
+    tag = "impact",
+    operation_id = "impact_sweep_csv",
+    request_body(content = SweepRequest, content_type = "application/json",
+        description = "A base /impact request, the swept field and its values (a list or a range)."),
+    responses(
+        (status = 200, description = "The table of the points' figures (`text/csv; charset=utf-8; header=present`), the columns of POST /impact/study's answer after the swept field's.",
+            body = String, content_type = "text/csv",
+            example = json!("contact.gamma,peak_force,time_of_peak,...,warnings,problem\n0.6,10632.696509931726,1.0976193061460783e-6,...,shock_stage_only,\n")),
+        (status = 422, description = "As for POST /impact/sweep.",
+            body = Problem, content_type = "application/problem+json"),
+        PostErrors,
+    )
+)]
+pub async fn sweep_csv(State(state): State<AppState>, body: Result<JsonBody, Problem>) -> Response {
+    answered(&state, body, CSV).await
 }
 
 async fn answered(

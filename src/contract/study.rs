@@ -285,14 +285,94 @@ pub enum RowCells {
     Unreadable(String),
 }
 
+/// A table of figures: the input columns named, then the figure columns, `warnings` and
+/// `problem`. A study's answer is one; so is a sweep's CSV answer (its one input column the
+/// swept field).
+#[derive(Debug, Clone)]
+pub struct FigureTable {
+    /// The input columns' names.
+    names: Vec<String>,
+    figures: Vec<FigureColumn>,
+}
+
+impl FigureTable {
+    /// The table whose input columns are `names`.
+    pub fn new(names: Vec<String>) -> Self {
+        Self {
+            names,
+            figures: figure_columns(),
+        }
+    }
+
+    /// The header line: the input names, the figure columns, `warnings`, `problem`.
+    pub fn header_line(&self) -> Vec<u8> {
+        let mut out = csv::WriterBuilder::new().from_writer(Vec::new());
+        let record = self
+            .names
+            .iter()
+            .map(String::as_str)
+            .chain(self.figures.iter().map(|f| f.name.as_str()))
+            .chain(TRAILING_COLUMNS);
+        // Writing to a Vec fails only on a record of another length, which this is not.
+        let _ = out.write_record(record);
+        out.into_inner().unwrap_or_default()
+    }
+
+    /// Appends one line to `out`: `cells` (one a name, missing ones empty), then the figures
+    /// and warnings of `answer`, or its problem.
+    pub fn write_row(
+        &self,
+        out: &mut Vec<u8>,
+        cells: &[&str],
+        answer: Result<&ImpactResponse, &Problem>,
+    ) {
+        let mut writer = csv::WriterBuilder::new()
+            .flexible(true)
+            .from_writer(std::mem::take(out));
+        let mut numbers = ryu::Buffer::new();
+        let mut record = csv::ByteRecord::new();
+        for i in 0..self.names.len() {
+            record.push_field(cells.get(i).copied().unwrap_or("").as_bytes());
+        }
+        match answer {
+            Ok(answer) => {
+                for figure in &self.figures {
+                    match figure.value(answer) {
+                        Some(x) => record.push_field(numbers.format(x).as_bytes()),
+                        None => record.push_field(b""),
+                    }
+                }
+                // The codes as the JSON answer names them (serde's names, not a second list).
+                let codes: Vec<String> = answer
+                    .warnings
+                    .iter()
+                    .filter_map(|w| match serde_json::to_value(w.code) {
+                        Ok(Value::String(code)) => Some(code),
+                        _ => None,
+                    })
+                    .collect();
+                record.push_field(codes.join(" ").as_bytes());
+                record.push_field(b"");
+            }
+            Err(problem) => {
+                for _ in &self.figures {
+                    record.push_field(b"");
+                }
+                record.push_field(b"");
+                record.push_field(problem_cell(problem).as_bytes());
+            }
+        }
+        let _ = writer.write_byte_record(&record);
+        *out = writer.into_inner().unwrap_or_default();
+    }
+}
+
 /// A study's table once its header is read: the base and where each column goes.
 #[derive(Debug, Clone)]
 pub struct StudyTable {
     base: StudyBase,
-    /// The header's names, as given (trimmed).
-    names: Vec<String>,
     columns: Vec<InputColumn>,
-    figures: Vec<FigureColumn>,
+    output: FigureTable,
 }
 
 impl StudyTable {
@@ -332,9 +412,8 @@ impl StudyTable {
         if errors.is_empty() {
             Ok(Self {
                 base,
-                names,
                 columns,
-                figures: figure_columns(),
+                output: FigureTable::new(names),
             })
         } else {
             Err(Problem::invalid(errors))
@@ -400,16 +479,7 @@ impl StudyTable {
 
     /// The output's header line: the input names, the figure columns, `warnings`, `problem`.
     pub fn header_line(&self) -> Vec<u8> {
-        let mut out = csv_writer();
-        let record = self
-            .names
-            .iter()
-            .map(String::as_str)
-            .chain(self.figures.iter().map(|f| f.name.as_str()))
-            .chain(TRAILING_COLUMNS);
-        // Writing to a Vec fails only on a record of another length, which this is not.
-        let _ = out.write_record(record);
-        out.into_inner().unwrap_or_default()
+        self.output.header_line()
     }
 
     /// Appends the output line of one row to `out`: its cells as given (none when it could not
@@ -420,50 +490,11 @@ impl StudyTable {
         row: &RowCells,
         answer: Result<&ImpactResponse, &Problem>,
     ) {
-        let mut writer = csv::WriterBuilder::new()
-            .flexible(true)
-            .from_writer(std::mem::take(out));
-        let mut numbers = ryu::Buffer::new();
-        let mut record = csv::ByteRecord::new();
-        // The row's own cells, as many as the header has columns, whatever it held.
-        for i in 0..self.columns.len() {
-            match row {
-                RowCells::Cells(cells) => {
-                    record.push_field(cells.get(i).map_or("", |c| c.as_str()).as_bytes())
-                }
-                RowCells::Unreadable(_) => record.push_field(b""),
-            }
-        }
-        match answer {
-            Ok(answer) => {
-                for figure in &self.figures {
-                    match figure.value(answer) {
-                        Some(x) => record.push_field(numbers.format(x).as_bytes()),
-                        None => record.push_field(b""),
-                    }
-                }
-                // The codes as the JSON answer names them (serde's names, not a second list).
-                let codes: Vec<String> = answer
-                    .warnings
-                    .iter()
-                    .filter_map(|w| match serde_json::to_value(w.code) {
-                        Ok(Value::String(code)) => Some(code),
-                        _ => None,
-                    })
-                    .collect();
-                record.push_field(codes.join(" ").as_bytes());
-                record.push_field(b"");
-            }
-            Err(problem) => {
-                for _ in &self.figures {
-                    record.push_field(b"");
-                }
-                record.push_field(b"");
-                record.push_field(problem_cell(problem).as_bytes());
-            }
-        }
-        let _ = writer.write_byte_record(&record);
-        *out = writer.into_inner().unwrap_or_default();
+        let cells: Vec<&str> = match row {
+            RowCells::Cells(cells) => cells.iter().map(String::as_str).collect(),
+            RowCells::Unreadable(_) => Vec::new(),
+        };
+        self.output.write_row(out, &cells, answer);
     }
 }
 
@@ -482,12 +513,6 @@ pub fn problem_cell(problem: &Problem) -> String {
         cell.push_str(&error.message);
     }
     cell
-}
-
-/// A CSV writer into memory with the crate's conventions: `,`, `"` quoting where needed,
-/// `\n` line endings.
-fn csv_writer() -> csv::Writer<Vec<u8>> {
-    csv::WriterBuilder::new().from_writer(Vec::new())
 }
 
 /// Sets `path` (`parent.key` or `key`) of `request` to `value`, creating the parent object

@@ -14,8 +14,8 @@ use crate::domain::OutputSpec;
 use crate::service::cancel::Cancel;
 use bytes::Bytes;
 
-/// The answer of the sweep request `body` in `encoding` (JSON, or the SVG plot; CSV is
-/// answered as JSON) and the cache tier of its points ([`all_hits`]). Every point's answer is
+/// The answer of the sweep request `body` in `encoding` (JSON, the SVG plot, or the CSV table
+/// of the points' figures) and the cache tier of its points ([`all_hits`]). Every point's answer is
 /// held until the sweep's is made, so the sweep is weighed as a batch of its points is
 /// ([`super::batch::whole`]): at most `limits.max_answer_bytes`, twice that reserved in the
 /// answer memory budget.
@@ -33,9 +33,11 @@ pub async fn answer(
         SweepRequest::from_json_slice(b, &parser.contract().validator).map_err(Problem::from)
     })
     .await?;
-    // The plot draws the histories, which every cached full answer holds.
+    // The plot draws the histories, which every cached full answer holds; a CSV table holds
+    // none.
     let svg = encoding == Encoding::Svg;
-    let history = sweep.history() || svg;
+    let csv = encoding == Encoding::Csv;
+    let history = (sweep.history() && !csv) || svg;
     let parameter = sweep.parameter().to_owned();
     let cases = || {
         sweep
@@ -86,6 +88,11 @@ pub async fn answer(
         if svg {
             let answer = crate::service::sweep::sweep_answer(&parameter, history, &values, answers);
             return sweep_svg(&answer, &unit);
+        }
+        if csv {
+            return Ok(Bytes::from(crate::service::sweep::sweep_csv(
+                &parameter, &values, answers,
+            )));
         }
         match crate::service::sweep::sweep_json(&parameter, history, &values, answers, &cancel) {
             Ok(Some(body)) => Ok(Bytes::from(body)),

@@ -115,3 +115,20 @@ mod tests {
         assert!(none.is_none());
     }
 }
+
+/// The CSV answer of a sweep: the swept field's column (named by its path), then the figure
+/// columns of a study, `warnings` and `problem`, a line per point in order
+/// ([`crate::contract::study::FigureTable`]).
+pub fn sweep_csv<'a>(
+    parameter: &str,
+    values: &[f64],
+    answers: impl IntoIterator<Item = Result<&'a ImpactResponse, &'a Problem>>,
+) -> Vec<u8> {
+    let table = crate::contract::study::FigureTable::new(vec![parameter.to_owned()]);
+    let mut out = table.header_line();
+    let mut number = ryu::Buffer::new();
+    for (&value, answer) in values.iter().zip(answers) {
+        table.write_row(&mut out, &[number.format(value)], answer);
+    }
+    out
+}

@@ -387,3 +387,34 @@ async fn a_long_table_sent_in_small_pieces_keeps_its_order_and_its_figures() {
         );
     }
 }
+
+#[tokio::test]
+async fn a_sweep_as_csv_is_the_study_of_its_values() {
+    // POST /impact/sweep/csv (and Accept: text/csv on /impact/sweep) answers the same lines as
+    // a study whose one column is the swept field, bad values included.
+    let app = spawn_app().await;
+    let sweep =
+        json!({"base": rigid_base(), "parameter": "contact.gamma", "values": [0.3, 0.6, 1.5]});
+    let by_route = app.post_json("/impact/sweep/csv", sweep.to_string()).await;
+    assert_eq!(by_route.status(), 200);
+    assert_eq!(
+        by_route.headers()["content-type"],
+        "text/csv; charset=utf-8; header=present"
+    );
+    let by_route = by_route.text().await.unwrap();
+    let by_accept = app
+        .post_accepting("/impact/sweep", &sweep.to_string(), "text/csv")
+        .await
+        .text()
+        .await
+        .unwrap();
+    assert_eq!(by_accept, by_route);
+    let study = post_study(&app, Some(&rigid_base()), "contact.gamma\n0.3\n0.6\n1.5\n")
+        .await
+        .text()
+        .await
+        .unwrap();
+    assert_eq!(by_route, study);
+    let (_, rows) = parse(by_route.as_bytes());
+    assert!(rows[2]["problem"].contains("contact.gamma: "));
+}
