@@ -69,6 +69,23 @@ pub fn sweep_json<'a>(
     Ok(Some(out))
 }
 
+/// The CSV answer of a sweep: the swept field's column (named by its path), then the figure
+/// columns of a study, `warnings` and `problem`, a line per point in order
+/// ([`crate::contract::study::FigureTable`]).
+pub fn sweep_csv<'a>(
+    parameter: &str,
+    values: &[f64],
+    answers: impl IntoIterator<Item = Result<&'a ImpactResponse, &'a Problem>>,
+) -> Vec<u8> {
+    let table = crate::contract::study::FigureTable::new(vec![parameter.to_owned()]);
+    let mut out = table.header_line();
+    let mut number = ryu::Buffer::new();
+    for (&value, answer) in values.iter().zip(answers) {
+        table.write_row(&mut out, &[number.format(value)], answer);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -114,21 +131,4 @@ mod tests {
         let none = sweep_json("contact.gamma", true, &values, answers(), &cancelled).unwrap();
         assert!(none.is_none());
     }
-}
-
-/// The CSV answer of a sweep: the swept field's column (named by its path), then the figure
-/// columns of a study, `warnings` and `problem`, a line per point in order
-/// ([`crate::contract::study::FigureTable`]).
-pub fn sweep_csv<'a>(
-    parameter: &str,
-    values: &[f64],
-    answers: impl IntoIterator<Item = Result<&'a ImpactResponse, &'a Problem>>,
-) -> Vec<u8> {
-    let table = crate::contract::study::FigureTable::new(vec![parameter.to_owned()]);
-    let mut out = table.header_line();
-    let mut number = ryu::Buffer::new();
-    for (&value, answer) in values.iter().zip(answers) {
-        table.write_row(&mut out, &[number.format(value)], answer);
-    }
-    out
 }
