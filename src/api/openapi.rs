@@ -16,15 +16,17 @@ use utoipa_axum::router::OpenApiRouter;
 #[openapi(
     info(
         title = "head-impact",
-        description = "Contact force and injury-relevant figures of a blunt head impact, modelled \
-as two colliding thin spherical shells whose contact disk is a fractionally damped standard \
-linear solid (Rossikhin & Shitikova, Cent. Eur. J. Phys. 2013). SI units throughout, \
+        description = "Contact force and injury-relevant figures of a blunt head impact whose \
+contact is a fractionally damped standard linear solid (Rossikhin & Shitikova, Cent. Eur. J. \
+Phys. 2013), between two colliding thin spherical shells (`\"model\": \"shells\"`) or two \
+rigid bodies (`\"model\": \"rigid\"`). SI units throughout, \
 accelerations of the injury criteria in g (9.80665 m/s^2).\n\n\
 `POST /impact/batch` solves a JSON array of /impact requests in parallel (answered in \
 order, or streamed as `application/x-ndjson` as each item completes); `POST /impact/sweep` \
 solves one scenario for many values of one of its fields; `POST /impact/uncertainty` draws \
 Latin hypercube samples of fields given distributions and answers the statistics of the \
-summary figures. All share the response cache of \
+summary figures; `POST /impact/study` solves a CSV table whose rows are scenarios over a base \
+request and answers the table of their figures. All share the response cache of \
 `POST /impact`, and report the problem of a single item or point inside the answer.\n\n\
 `POST /severity` computes head injury criteria (HIC15, HIC36, GSI, 3 ms clip, peak, AIS risk) \
 of any acceleration pulse; `POST /impact` adds them for the model's own contact pulse. \
@@ -34,12 +36,15 @@ and infinity. `POST /fit` identifies contact fields from a measured force pulse 
 (Levenberg-Marquardt, exact Jacobian) with standard errors and 95 % intervals. `POST /root-locus` follows the poles as tau_eps (or the \
 dimensionless zeta) varies.\n\n\
 The \
-model covers the shock-interaction stage only (microseconds for skull-like stiffnesses), so \
-HIC of that pulse describes that stage, not the whole head motion.\n\n\
+`shells` model (the default) covers the shock-interaction stage only (microseconds for \
+skull-like stiffnesses), so HIC of its pulse describes that stage; the `rigid` model (head and \
+impactor as rigid bodies of their masses) covers the whole impact (milliseconds), whose HIC \
+is the one crash tests report. Each answer's `warnings` say which.\n\n\
 `POST /impact/svg`, `/impact/sweep/svg`, `/impact/uncertainty/svg` and `/root-locus/svg` answer \
 an SVG plot of the same computation (force history; one curve per swept value; histograms of \
 peak force and HIC15; poles in the complex plane), \
-`POST /impact/csv` the force history as CSV, and `POST /impact/batch/ndjson` the batch as a \
+`POST /impact/csv` the force history as CSV, `POST /impact/sweep/csv` the points' figures as \
+CSV, and `POST /impact/batch/ndjson` the batch as a \
 stream of lines; `Accept` on the JSON operations chooses the same representations \
 (`Vary: accept`). `GET /` is a page that drives the API from a browser.\n\n\
 Every error is an RFC 9457 problem (`application/problem+json`, schema `Problem`) with \
