@@ -237,8 +237,8 @@ async fn an_accept_that_allows_nothing_offered_is_406_listing_the_offered_types(
         (
             "/impact/sweep",
             sweep,
-            "text/csv",
-            "application/json, image/svg+xml",
+            "image/png",
+            "application/json, image/svg+xml, text/csv",
         ),
         (
             "/root-locus",
