@@ -87,3 +87,25 @@ pub fn parse_with<T>(
         }
     }
 }
+
+/// Sets `path` (`parent.key` or `key`) of `request` to `value`, creating the parent object
+/// when the request lacks it; a parent that is not an object is left alone, for validation to
+/// report.
+pub(crate) fn set_path(request: &mut serde_json::Map<String, Value>, path: &str, value: Value) {
+    match path.split_once('.') {
+        None => {
+            request.insert(path.to_owned(), value);
+        }
+        Some((parent, key)) => {
+            let slot = request
+                .entry(parent.to_owned())
+                .or_insert_with(|| Value::Object(serde_json::Map::new()));
+            if slot.is_null() {
+                *slot = Value::Object(serde_json::Map::new());
+            }
+            if let Some(object) = slot.as_object_mut() {
+                object.insert(key.to_owned(), value);
+            }
+        }
+    }
+}

@@ -468,7 +468,7 @@ impl StudyTable {
                     }
                 },
             };
-            set_path(&mut request, column.path, value);
+            super::request::set_path(&mut request, column.path, value);
         }
         if !errors.is_empty() {
             return Err(Problem::invalid(errors));
@@ -513,28 +513,6 @@ pub fn problem_cell(problem: &Problem) -> String {
         cell.push_str(&error.message);
     }
     cell
-}
-
-/// Sets `path` (`parent.key` or `key`) of `request` to `value`, creating the parent object
-/// when the request lacks it; a parent that is not an object is left alone, for validation to
-/// report.
-fn set_path(request: &mut Map<String, Value>, path: &str, value: Value) {
-    match path.split_once('.') {
-        None => {
-            request.insert(path.to_owned(), value);
-        }
-        Some((parent, key)) => {
-            let slot = request
-                .entry(parent.to_owned())
-                .or_insert_with(|| Value::Object(Map::new()));
-            if slot.is_null() {
-                *slot = Value::Object(Map::new());
-            }
-            if let Some(object) = slot.as_object_mut() {
-                object.insert(key.to_owned(), value);
-            }
-        }
-    }
 }
 
 #[cfg(test)]

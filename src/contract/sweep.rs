@@ -278,28 +278,11 @@ fn range_rules(value: &Value, errors: &mut Vec<FieldError>) {
     }
 }
 
-/// The base with `parameter` set to `value`. A parent object that the base lacks is created
-/// (`output` for `output.t_end`); one that is not an object is left alone, so that the point's
-/// validation reports it.
+/// The base with `parameter` set to `value` ([`super::request::set_path`]: a parent object
+/// that the base lacks is created, `output` for `output.t_end`).
 fn substituted(base: &Map<String, Value>, parameter: &str, value: f64) -> Value {
     let mut point = base.clone();
-    let number = Value::from(value);
-    match parameter.split_once('.') {
-        None => {
-            point.insert(parameter.to_owned(), number);
-        }
-        Some((parent, key)) => {
-            let slot = point
-                .entry(parent.to_owned())
-                .or_insert_with(|| Value::Object(Map::new()));
-            if slot.is_null() {
-                *slot = Value::Object(Map::new());
-            }
-            if let Some(object) = slot.as_object_mut() {
-                object.insert(key.to_owned(), number);
-            }
-        }
-    }
+    super::request::set_path(&mut point, parameter, Value::from(value));
     Value::Object(point)
 }
 

@@ -14,21 +14,19 @@
 
 use super::core::Engine;
 use super::jobs::{solve_jobs, ItemAnswer};
-use super::streamed::{AnswerLine, StreamEnd, Watch};
+use super::streamed::{input_while_waiting, AnswerLine, StreamEnd, Watch, GROUPS_IN_FLIGHT};
 use crate::contract::study::{RowCells, StudyBase, StudyTable};
 use crate::contract::Problem;
 use crate::service::ndjson::{stream_cut, StreamCut};
 use crate::service::study::{row_items, RowSplitter};
 use bytes::Bytes;
-use futures_util::{FutureExt, Stream, StreamExt};
+use futures_util::{Stream, StreamExt};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use tokio::sync::{mpsc, oneshot, Notify, Semaphore};
 
 /// Most rows of one group.
 pub const GROUP_ROWS: usize = 256;
-/// Most groups being validated, solved or waiting for their turn to be written at once.
-pub const GROUPS_IN_FLIGHT: usize = 3;
 
 /// A study whose header has been read.
 pub struct OpenStudy<S> {
@@ -155,16 +153,9 @@ where
             } else {
                 // Rows are waiting: with the solver idle they go at once, otherwise more input
                 // is taken until a group is done, so that groups stay large while it is busy.
-                let busy = out.groups.available_permits() < GROUPS_IN_FLIGHT;
-                let ready = match self.chunks.next().now_or_never() {
-                    Some(next) => Some(Ok(next)),
-                    None if busy => tokio::select! {
-                        next = watch.wait(self.chunks.next()) => Some(next),
-                        () = out.group_done.notified() => None,
-                    },
-                    None => None,
-                };
-                match ready {
+                match input_while_waiting(&mut self.chunks, &watch, &out.groups, &out.group_done)
+                    .await
+                {
                     Some(Ok(next)) => next,
                     Some(Err(why)) => {
                         cut = Some(why);
