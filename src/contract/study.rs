@@ -20,9 +20,10 @@
 use super::answer::ImpactResponse;
 use super::check::Validator;
 use super::{ImpactRequest, Problem};
-use crate::domain::{FieldError, ImpactCase, FIELDS};
+use crate::domain::{Field, FieldError, ImpactCase, Scenario, FIELDS};
 use crate::severity::CURVES;
 use serde_json::{Map, Value};
+use std::sync::OnceLock;
 
 /// What a column's cells hold.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -368,11 +369,80 @@ impl FigureTable {
 }
 
 /// A study's table once its header is read: the base and where each column goes.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct StudyTable {
     base: StudyBase,
     columns: Vec<InputColumn>,
     output: FigureTable,
+    /// Set by the first row validated whole (`None` inside when a column is not a field of
+    /// that row's model): what [`Self::row`] builds the rows of numbers from.
+    template: OnceLock<Option<Template>>,
+}
+
+/// A validated row of a table whose columns are all fields of its model: a later row of
+/// numbers is this computation with the column fields set, built by the domain's own
+/// constructors ([`Scenario::from_values`]) instead of a JSON copy checked by the schema.
+#[derive(Debug)]
+struct Template {
+    case: ImpactCase,
+    /// The scenario's values, in the order of its model's fields.
+    values: Vec<f64>,
+    /// Per column: its place in `values` and the open interval of the schema's bounds in
+    /// which a cell skips the schema's check (a value on a bound, or outside, takes the
+    /// whole validation, which names the error as `/impact` does).
+    slots: Vec<(usize, f64, f64)>,
+}
+
+impl Template {
+    fn of(case: &ImpactCase, columns: &[InputColumn], validator: &Validator) -> Option<Self> {
+        let model = case.scenario().model();
+        let schemas = super::fields::numeric_field_schemas(validator);
+        let slots = columns
+            .iter()
+            .map(|column| {
+                let field = Field::from_path(column.path)?;
+                let at = model.fields().iter().position(|&f| f == field)?;
+                let schema = schemas.iter().find(|s| s.path == column.path)?;
+                Some((
+                    at,
+                    schema.lower.unwrap_or(f64::NEG_INFINITY),
+                    schema.upper.unwrap_or(f64::INFINITY),
+                ))
+            })
+            .collect::<Option<Vec<_>>>()?;
+        Some(Self {
+            case: case.clone(),
+            values: case.scenario().values(),
+            slots,
+        })
+    }
+
+    /// The computation of a row of cells, if each is a number strictly inside its schema
+    /// bounds and the domain accepts the scenario; `None` sends the row to the whole
+    /// validation.
+    fn row(&self, cells: &[String]) -> Option<ImpactCase> {
+        let mut values = self.values.clone();
+        for (&(at, lower, upper), cell) in self.slots.iter().zip(cells) {
+            let x: f64 = cell.trim().parse().ok()?;
+            if !(x > lower && x < upper) {
+                return None;
+            }
+            values[at] = x;
+        }
+        let scenario = Scenario::from_values(self.case.scenario().model(), &values).ok()?;
+        Some(self.case.with_scenario(scenario))
+    }
+}
+
+impl Clone for StudyTable {
+    fn clone(&self) -> Self {
+        Self {
+            base: self.base.clone(),
+            columns: self.columns.clone(),
+            output: self.output.clone(),
+            template: OnceLock::new(),
+        }
+    }
 }
 
 impl StudyTable {
@@ -414,6 +484,7 @@ impl StudyTable {
                 base,
                 columns,
                 output: FigureTable::new(names),
+                template: OnceLock::new(),
             })
         } else {
             Err(Problem::invalid(errors))
@@ -427,7 +498,28 @@ impl StudyTable {
 
     /// The /impact computation of one row, or the problem `POST /impact` would answer for it
     /// (a cell that is not a finite number names its column).
+    ///
+    /// The first row is validated whole; when every column is a field of its model, a later
+    /// row of numbers inside the schema's bounds is built from it by the domain's
+    /// constructors ([`Template`]), the same computation at a tenth of the cost; any other row,
+    /// or one the domain refuses, is validated whole.
     pub fn row(&self, row: &RowCells, validator: &Validator) -> Result<ImpactCase, Problem> {
+        if let (Some(Some(template)), RowCells::Cells(cells)) = (self.template.get(), row) {
+            if cells.len() == self.columns.len() {
+                if let Some(case) = template.row(cells) {
+                    return Ok(case);
+                }
+            }
+        }
+        let case = self.validated_row(row, validator)?;
+        self.template
+            .get_or_init(|| Template::of(&case, &self.columns, validator));
+        Ok(case)
+    }
+
+    /// [`Self::row`] by the whole validation: the cells set into a copy of the base, checked
+    /// as a `POST /impact` body.
+    fn validated_row(&self, row: &RowCells, validator: &Validator) -> Result<ImpactCase, Problem> {
         let cells = match row {
             RowCells::Cells(cells) => cells,
             RowCells::Unreadable(why) => {
@@ -580,6 +672,99 @@ mod tests {
             case.scenario().get(crate::domain::Field::ContactGamma),
             Some(0.6),
             "an empty cell keeps the base's value"
+        );
+    }
+
+    /// A row built from the template is the row validated whole, bit for bit (or both are
+    /// the same problem), over random rows of both models around and across the bounds.
+    #[test]
+    fn a_row_of_numbers_from_the_template_is_the_row_validated_whole() {
+        let contract = crate::contract::Contract::new(crate::contract::Limits::default());
+        let mut state: u64 = 33;
+        let mut uniform = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let rigid = serde_json::json!({"model": "rigid",
+            "head": {"mass": 4.5, "velocity": 0.0}, "impactor": {"mass": 5.0, "velocity": 5.0},
+            "contact": {"radius": 0.03, "e0": 2e5, "e_inf": 4e5, "gamma": 0.6, "tau_eps": 1e-3}});
+        let shells = serde_json::json!({"head_mass": 4.0,
+            "head": {"radius": 0.08, "thickness": 0.007, "density": 1900.0,
+                "youngs_modulus": 6.5e9, "poisson_ratio": 0.22, "velocity": 0.0},
+            "impactor": {"radius": 0.08, "thickness": 0.007, "density": 1900.0,
+                "youngs_modulus": 6.5e9, "poisson_ratio": 0.22, "velocity": 5.0},
+            "contact": {"radius": 0.012, "e0": 5.025e9, "e_inf": 5.69e9, "gamma": 0.6,
+                "tau_eps": 1e-6}});
+        let tables = [
+            (
+                rigid,
+                vec![
+                    "impactor.velocity",
+                    "head.mass",
+                    "contact.e0",
+                    "contact.e_inf",
+                    "contact.gamma",
+                ],
+            ),
+            (
+                shells,
+                vec![
+                    "impactor.velocity",
+                    "head.radius",
+                    "impactor.poisson_ratio",
+                    "contact.gamma",
+                    "contact.tau_eps",
+                ],
+            ),
+        ];
+        let (mut fast, mut refused) = (0, 0);
+        for (base, header) in tables {
+            let base = StudyBase::from_value(base).unwrap();
+            let header: Vec<String> = header.into_iter().map(str::to_owned).collect();
+            let table = StudyTable::new(base, &header).unwrap();
+            let first = RowCells::Cells(vec![String::new(); header.len()]);
+            table.row(&first, &contract.validator).unwrap();
+            assert!(
+                matches!(table.template.get(), Some(Some(_))),
+                "the template is set"
+            );
+            for _ in 0..2000 {
+                let cells = header
+                    .iter()
+                    .map(|path| {
+                        let spec = Field::from_path(path).unwrap().spec();
+                        let r = uniform();
+                        let x: f64 = match (uniform() * 40.0) as u32 {
+                            0 => -r,
+                            1 => 0.0,
+                            2 => 1.0 + r,
+                            3 => 0.5,
+                            _ => match spec.unit {
+                                "1" => r,
+                                "m" => 0.001 + 0.1 * r,
+                                "s" => 1e-6 * (1.0 + 1e3 * r),
+                                _ => 10.0 * r,
+                            },
+                        };
+                        x.to_string()
+                    })
+                    .collect();
+                let row = RowCells::Cells(cells);
+                let quick = table.row(&row, &contract.validator);
+                let whole = table.validated_row(&row, &contract.validator);
+                assert_eq!(format!("{quick:?}"), format!("{whole:?}"), "row {row:?}");
+                if let (Some(Some(template)), RowCells::Cells(cells)) = (table.template.get(), &row)
+                {
+                    fast += usize::from(template.row(cells).is_some());
+                }
+                refused += usize::from(whole.is_err());
+            }
+        }
+        assert!(
+            fast > 1000 && refused > 1000,
+            "both paths are taken: {fast} fast, {refused} refused"
         );
     }
 }

@@ -143,6 +143,14 @@ impl ImpactCase {
     pub fn head_mass(&self) -> HeadMass {
         self.head_mass
     }
+    /// The same computation (output, head mass, blocks asked for) of another scenario of the
+    /// same model; a rigid scenario's head mass is again its head's own.
+    pub fn with_scenario(&self, scenario: Scenario) -> Self {
+        ImpactCase::new(scenario, self.output.clone())
+            .with_head_mass(self.head_mass)
+            .with_sensitivities(self.sensitivities)
+            .with_history(self.history)
+    }
     /// The impact scenario.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario

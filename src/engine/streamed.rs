@@ -240,7 +240,15 @@ where
             // Lines are waiting. With the solver idle they go at once (a client that sends
             // a line and waits for its answer gets it); with groups out, more input is taken
             // until one of them is done, so groups stay large while the solver is busy.
-            match input_while_waiting(&mut chunks, &watch, &out.groups, &out.group_done).await {
+            match input_while_waiting(
+                &mut chunks,
+                &watch,
+                &out.groups,
+                GROUPS_IN_FLIGHT,
+                &out.group_done,
+            )
+            .await
+            {
                 Some(Ok(next)) => next,
                 Some(Err(why)) => {
                     cut = Some(why);
@@ -299,19 +307,20 @@ where
 }
 
 /// The next input when items are waiting to be sent off: what has already arrived; otherwise,
-/// while groups are out (`groups` has fewer than [`GROUPS_IN_FLIGHT`] permits), what arrives
+/// while groups are out (`groups` has fewer than its `in_flight` permits), what arrives
 /// before one of them is done. `None`: send the waiting items now. Shared by the streamed batch
 /// and the study ([`super::study`]).
 pub(crate) async fn input_while_waiting<S, T>(
     chunks: &mut S,
     watch: &Watch,
     groups: &Semaphore,
+    in_flight: usize,
     group_done: &Notify,
 ) -> Option<Result<Option<T>, StreamCut>>
 where
     S: Stream<Item = T> + Unpin,
 {
-    let busy = groups.available_permits() < GROUPS_IN_FLIGHT;
+    let busy = groups.available_permits() < in_flight;
     match chunks.next().now_or_never() {
         Some(next) => Some(Ok(next)),
         None if busy => tokio::select! {

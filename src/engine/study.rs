@@ -14,7 +14,7 @@
 
 use super::core::Engine;
 use super::jobs::{solve_jobs, ItemAnswer};
-use super::streamed::{input_while_waiting, AnswerLine, StreamEnd, Watch, GROUPS_IN_FLIGHT};
+use super::streamed::{input_while_waiting, AnswerLine, StreamEnd, Watch};
 use crate::contract::study::{RowCells, StudyBase, StudyTable};
 use crate::contract::Problem;
 use crate::service::ndjson::{stream_cut, StreamCut};
@@ -27,6 +27,11 @@ use tokio::sync::{mpsc, oneshot, Notify, Semaphore};
 
 /// Most rows of one group.
 pub const GROUP_ROWS: usize = 256;
+/// Most groups validated, solved or waiting for their turn to be written at once: enough that
+/// the solver workers find another group's chunks while the oldest group finishes its last
+/// one (the groups after it wait for it to be written). 8 groups of summary rows are about
+/// 1 MB.
+pub const GROUPS_IN_FLIGHT: usize = 8;
 
 /// A study whose header has been read.
 pub struct OpenStudy<S> {
@@ -153,8 +158,14 @@ where
             } else {
                 // Rows are waiting: with the solver idle they go at once, otherwise more input
                 // is taken until a group is done, so that groups stay large while it is busy.
-                match input_while_waiting(&mut self.chunks, &watch, &out.groups, &out.group_done)
-                    .await
+                match input_while_waiting(
+                    &mut self.chunks,
+                    &watch,
+                    &out.groups,
+                    GROUPS_IN_FLIGHT,
+                    &out.group_done,
+                )
+                .await
                 {
                     Some(Ok(next)) => next,
                     Some(Err(why)) => {
@@ -300,15 +311,15 @@ async fn solved_rows(
             .map_err(|e| tracing::error!(error = %e, "validating a group of rows failed"))
             .ok()?;
     let (sink, mut reports) = mpsc::unbounded_channel();
-    let solver = engine.clone();
-    let solving = tokio::spawn(async move { solve_jobs(&solver, jobs, sink, None).await });
+    // The group is written whole: its reports are taken once it is solved, not as each comes
+    // (a task woken for each report made two context switches a row).
+    solve_jobs(engine, jobs, sink, None).await;
     let mut answers: Vec<Option<ItemAnswer>> = vec![None; count];
-    while let Some(report) = reports.recv().await {
+    while let Ok(report) = reports.try_recv() {
         if let Some(slot) = answers.get_mut(report.index) {
             *slot = Some(report.answer);
         }
     }
-    let _ = solving.await;
     let mut bytes = Vec::with_capacity(count * 400);
     for (row, answer) in rows.iter().zip(&answers) {
         match answer {
