@@ -195,7 +195,9 @@ def _plain(value: Any) -> Any:
 
 
 #: The columns of a study's answer that hold text; every other column is a number.
-TEXT_COLUMNS = ("model", "warnings", "problem")
+#: The columns of a study's answer after its figures (``warnings``, ``problem``).
+TRAILING_COLUMNS = tuple(_head_impact.TRAILING_COLUMNS)
+TEXT_COLUMNS = ("model", *TRAILING_COLUMNS)
 
 
 def study(
@@ -211,7 +213,8 @@ def study(
     possibly partial, as a dict; a missing value, NaN or None, keeps the base's) and solved as
     POST /impact with ``"history": False``.
 
-    Returns a DataFrame with the table's index and, in order: the input columns, then
+    Returns a DataFrame with the table's index and, in order: the input columns (the table's
+    own, unchanged), then
     ``peak_force`` (N), ``time_of_peak`` (s), ``contact_duration`` (s), ``impulse`` (N s),
     ``head_velocity_change`` (m/s), ``peak_acceleration`` (g), ``hic15`` (1), ``hic36`` (1),
     ``gsi`` (g^2.5 s), ``clip_3ms`` (g), ``peak_contact_pressure`` (Pa), ``restitution`` (1,
@@ -227,22 +230,39 @@ def study(
     """
     if not isinstance(table, pd.DataFrame):
         table = pd.DataFrame(list(table))
-    csv = table.to_csv(index=False, float_format=None, lineterminator="\n").encode()
     base_json = b"" if base is None else json.dumps(dict(base), allow_nan=False).encode()
-    status, answer = _head_impact.study(csv, base_json)
+    names = [str(name) for name in table.columns]
+    columns = [_column(table.iloc[:, i]) for i in range(table.shape[1])]
+    status, answer = _head_impact.study(names, columns, base_json)
     if status != 200:
         _raise(status, answer)
-    columns = set(table.columns) | set(_FIGURE_UNITS)
-    dtypes = {c: str for c in TEXT_COLUMNS}
-    result = pd.read_csv(
+    # The answer's own columns; the inputs are the table's, as they were.
+    figures = pd.read_csv(
         io.BytesIO(answer),
-        dtype=dtypes,
+        usecols=[*_FIGURE_UNITS, *TRAILING_COLUMNS],
+        dtype={c: str for c in TRAILING_COLUMNS},
         keep_default_na=False,
-        na_values={c: [""] for c in columns if c not in TEXT_COLUMNS},
+        na_values={c: [""] for c in _FIGURE_UNITS},
     )
-    result.index = table.index
+    figures.index = table.index
+    result = pd.concat([table, figures], axis=1)
     result.attrs["units"] = {c: _UNITS[c] for c in result.columns if c in _UNITS}
     return result
+
+
+def _column(values: pd.Series) -> Union[bytes, list]:
+    """A column as the engine takes it: a numeric column as the bytes of its float64s (NaN: no
+    value), any other as one text a row (None: no value)."""
+    if pd.api.types.is_numeric_dtype(values) and not pd.api.types.is_bool_dtype(values):
+        return np.ascontiguousarray(values.to_numpy(dtype="<f8", na_value=np.nan)).tobytes()
+    return [None if _missing(v) else str(v) for v in values]
+
+
+def _missing(value: Any) -> bool:
+    try:
+        return bool(pd.isna(value))
+    except (TypeError, ValueError):
+        return False
 
 
 #: The unit of each column of a study's answer (inputs and figures), from the table that

@@ -7,6 +7,7 @@ import pandas as pd
 
 __version__: str
 TEXT_COLUMNS: tuple
+TRAILING_COLUMNS: tuple
 
 class Problem(Exception):
     problem: Dict[str, Any]

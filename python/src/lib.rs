@@ -1,6 +1,6 @@
 //! `head_impact._head_impact`: the engine of the service and the command line, called from
 //! Python in process. Each function takes the bytes of a request (the JSON body of the HTTP
-//! operation, or a CSV table) and answers `(status, bytes)`: 200 and the exact body the
+//! operation; a study, its table's columns) and answers `(status, bytes)`: 200 and the exact body the
 //! operation answers, or the problem's status and its JSON. The computation runs with the GIL
 //! released; a study runs on every core through the engine's cache and solver permits.
 //! `head_impact/__init__.py` turns these into dicts, numpy arrays, DataFrames and exceptions.
@@ -111,15 +111,97 @@ fn uncertainty(py: Python<'_>, body: &[u8]) -> PyResult<(u16, Py<PyBytes>)> {
     Ok(answered(py, result))
 }
 
-/// POST /impact/study: `(status, CSV table)` for a CSV table and the JSON of its base (empty:
-/// none).
+/// One column of a study's table as Python hands it over: the little-endian bytes of a
+/// float64 array (NaN: no value), or one optional text a row.
+enum Column {
+    Numbers(Vec<f64>),
+    Texts(Vec<Option<String>>),
+}
+
+impl Column {
+    fn of(value: &Bound<'_, PyAny>) -> PyResult<Self> {
+        if let Ok(bytes) = value.downcast::<PyBytes>() {
+            let bytes = bytes.as_bytes();
+            if bytes.len() % 8 != 0 {
+                return Err(PyRuntimeError::new_err(
+                    "head-impact: a numeric column's bytes are not float64s",
+                ));
+            }
+            Ok(Column::Numbers(
+                bytes
+                    .chunks_exact(8)
+                    .map(|b| f64::from_le_bytes(b.try_into().unwrap_or_default()))
+                    .collect(),
+            ))
+        } else {
+            Ok(Column::Texts(value.extract()?))
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            Column::Numbers(numbers) => numbers.len(),
+            Column::Texts(texts) => texts.len(),
+        }
+    }
+}
+
+/// The CSV table of `columns` under the header `names`: each number written as the shortest
+/// text that reads back as the same float64 (a NaN an empty cell, which keeps the base's
+/// value), each text as given.
+fn csv_of(names: &[String], columns: &[Column]) -> Result<Vec<u8>, Problem> {
+    let rows = columns.first().map_or(0, Column::len);
+    if columns.iter().any(|c| c.len() != rows) {
+        return Err(Problem::internal());
+    }
+    let mut out = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::with_capacity(rows * columns.len() * 20));
+    let mut numbers = ryu::Buffer::new();
+    let mut record = csv::ByteRecord::new();
+    let written = out.write_record(names).and_then(|()| {
+        for row in 0..rows {
+            record.clear();
+            for column in columns {
+                match column {
+                    Column::Numbers(x) if x[row].is_nan() => record.push_field(b""),
+                    Column::Numbers(x) => record.push_field(numbers.format(x[row]).as_bytes()),
+                    Column::Texts(t) => {
+                        record.push_field(t[row].as_deref().unwrap_or("").as_bytes())
+                    }
+                }
+            }
+            out.write_byte_record(&record)?;
+        }
+        Ok(())
+    });
+    match (written, out.into_inner()) {
+        (Ok(()), Ok(bytes)) => Ok(bytes),
+        _ => Err(Problem::internal()),
+    }
+}
+
+/// POST /impact/study of a table given by columns: `names` (the header) and one column a
+/// name, each the bytes of a float64 array or a list of optional texts, over `base` (the JSON
+/// of the base request; empty: none). Answers `(status, CSV table)`: the route's bytes for
+/// the CSV table of these columns.
 #[pyfunction]
-fn study(py: Python<'_>, table: &[u8], base: &[u8]) -> PyResult<(u16, Py<PyBytes>)> {
+fn study(
+    py: Python<'_>,
+    names: Vec<String>,
+    columns: Vec<Bound<'_, PyAny>>,
+    base: &[u8],
+) -> PyResult<(u16, Py<PyBytes>)> {
     let shared = shared()?;
+    let columns = columns
+        .iter()
+        .map(Column::of)
+        .collect::<PyResult<Vec<_>>>()?;
     let result = py.allow_threads(|| {
+        let table = csv_of(&names, &columns)?;
         shared
             .runtime
-            .block_on(study_table(&shared.engine, table, base))
+            .block_on(study_table(&shared.engine, &table, base))
     });
     Ok(answered(py, result))
 }
@@ -174,6 +256,10 @@ fn input_columns() -> Vec<(&'static str, &'static str)> {
 #[pymodule]
 fn _head_impact(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    module.add(
+        "TRAILING_COLUMNS",
+        head_impact::contract::study::TRAILING_COLUMNS.to_vec(),
+    )?;
     module.add_function(wrap_pyfunction!(impact, module)?)?;
     module.add_function(wrap_pyfunction!(fit, module)?)?;
     module.add_function(wrap_pyfunction!(severity, module)?)?;

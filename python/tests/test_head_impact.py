@@ -138,6 +138,38 @@ def test_a_study_is_the_command_lines_table(tmp_path):
     assert result.attrs["units"]["impactor.velocity"] == "m/s"
 
 
+def test_a_study_of_text_integer_and_long_float_columns_is_the_command_lines_table(tmp_path):
+    """Numbers reach the engine as the float64s they are (no text in between loses a digit),
+    integers and texts as the command line reads them from the same table's CSV; the inputs
+    come back unchanged."""
+    table = pd.DataFrame(
+        {
+            "model": ["rigid", None, "shells", "rigid"],
+            "impactor.mass": [5, 2, 3, 1],
+            "impactor.velocity": [0.1 + 0.2, 1.0 / 3.0, 7.0, np.nan],
+            "contact.tau_eps": [1e-3, 2.5e-4, 1e-3, 1e-3 * (1 + 2**-52)],
+        }
+    )
+    result = head_impact.study(table, base=RIGID_BASE)
+    (tmp_path / "doe.csv").write_text(table.to_csv(index=False))
+    (tmp_path / "base.json").write_text(json.dumps(RIGID_BASE))
+    code, out, err = cli("study", str(tmp_path / "doe.csv"), "--base", str(tmp_path / "base.json"))
+    assert code == 0, err
+    (tmp_path / "out.csv").write_bytes(out)
+    answer_columns = [c for c in result.columns if c not in table.columns]
+    expected = pd.read_csv(
+        tmp_path / "out.csv",
+        usecols=answer_columns,
+        keep_default_na=False,
+        na_values={c: [""] for c in answer_columns if c not in head_impact.TEXT_COLUMNS},
+        dtype={"warnings": str, "problem": str},
+    )
+    pd.testing.assert_frame_equal(result[answer_columns], expected, check_exact=True)
+    pd.testing.assert_frame_equal(result[list(table.columns)], table, check_exact=True)
+    # The shells row is refused for its missing shell fields; the others are solved.
+    assert result["problem"][2] != "" and (result["problem"][[0, 1, 3]] == "").all()
+
+
 def test_a_study_takes_a_list_of_dicts_and_names_unknown_columns():
     rows = [{"impactor.velocity": 5.0}, {"impactor.velocity": 6.0}]
     result = head_impact.study(rows, base=RIGID_BASE)

@@ -85,6 +85,9 @@ pub fn run(
             Err(problem) => return Err(problem),
         };
         let (answers, mut lines) = mpsc::channel(ANSWERS_QUEUED);
+        // The cache of a finished study is not taken apart answer by answer (20,000 of them
+        // take a core some 50 ms): the process is about to end and its memory goes with it.
+        std::mem::forget(engine.clone());
         let solving = tokio::spawn(opened.run(engine, watch, answers));
         let writer = tokio::task::spawn_blocking(move || -> std::io::Result<()> {
             let mut out = std::io::BufWriter::with_capacity(READ_BYTES, sink);
