@@ -259,7 +259,8 @@ pub struct FitResponse {
     /// found.
     #[schema(example = true)]
     pub converged: bool,
-    /// How the search ended, in words (no unit).
+    /// How the search of the best refined start ended, in words (no unit); its counts are a
+    /// start's (`iterations` adds up every start's).
     #[schema(example = "the step fell below 1e-12 of the parameters")]
     pub termination: String,
     /// The fitted contact law (SI units, as in POST /impact).

@@ -123,6 +123,6 @@ pub(super) fn refine(problem: &Search<'_>, start: Vec<f64>) -> Option<Refined> {
         evaluation: current,
         iterations: MAX_ITERATIONS,
         converged: false,
-        termination: "the iteration limit (200) was reached",
+        termination: "the iteration limit of a refined start (200) was reached",
     })
 }
