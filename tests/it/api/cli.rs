@@ -258,6 +258,26 @@ fn sigterm_under_load_completes_every_accepted_request_and_exits_0() {
         );
         std::thread::sleep(Duration::from_millis(20));
     }
+    // ... and once the server itself says requests are in flight: on a machine kept busy by
+    // something else the clients' threads could all be between two requests at the signal.
+    let metrics_url = format!("http://{bind}/metrics");
+    let in_flight = || -> f64 {
+        runtime.block_on(async {
+            let text = reqwest::get(&metrics_url)
+                .await
+                .unwrap()
+                .text()
+                .await
+                .unwrap();
+            crate::common::metric_in(&text, "head_impact_requests_in_flight")
+        })
+    };
+    while in_flight() < 4.0 {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the server never had 4 requests in flight"
+        );
+    }
     let status = terminate(&mut server, Duration::from_secs(15));
     for client in clients {
         runtime.block_on(client).unwrap();
