@@ -5,7 +5,9 @@
 use super::answer::{History, ImpactResponse};
 use super::impact::ImpactRequest;
 use super::problem::Problem;
+use crate::domain::{ImpactCase, Model};
 use serde::Serialize;
+use std::collections::BTreeMap;
 use utoipa::ToSchema;
 
 /// A POST /impact/batch request: a JSON array of /impact requests (0 to limits.max_batch),
@@ -24,6 +26,29 @@ pub enum BatchItem {
     Failed(BatchItemFailed),
 }
 
+/// The numeric fields of a solved item by path, each in its field's unit: its model's fields
+/// of the field table, and `head_mass` (kg) for the shells model.
+pub type ItemInputs = BTreeMap<String, f64>;
+
+/// The most bytes the `"inputs"` member of a batch line takes: 18 entries of at most 26 bytes
+/// of path and 25 of number (tested).
+pub const ITEM_INPUTS_BYTES: usize = 2048;
+
+/// The [`ItemInputs`] of `case`, as it was solved (defaults filled in).
+pub fn item_inputs(case: &ImpactCase) -> ItemInputs {
+    let scenario = case.scenario();
+    let mut inputs: ItemInputs = scenario
+        .model()
+        .fields()
+        .iter()
+        .filter_map(|&field| Some((field.path().to_owned(), scenario.get(field)?)))
+        .collect();
+    if scenario.model() == Model::Shells {
+        inputs.insert("head_mass".to_owned(), case.head_mass().kilograms());
+    }
+    inputs
+}
+
 /// A solved item of a batch.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 #[schema(title = "BatchItemSolved")]
@@ -32,6 +57,13 @@ pub struct BatchItemSolved {
     /// items - 1; every index appears exactly once.
     #[schema(minimum = 0, example = 0)]
     pub index: usize,
+    /// The item's numeric fields as solved (defaults filled in), by path, each in its field's
+    /// unit (`contact.gamma` 1, `impactor.velocity` m/s, ...): its model's fields and, for the
+    /// shells model, `head_mass` (kg). A line can be read without its request.
+    #[schema(example = json!({"contact.e0": 400000.0, "contact.e_inf": 800000.0,
+        "contact.gamma": 0.5, "contact.radius": 0.03, "contact.tau_eps": 0.001,
+        "head.mass": 4.5, "head.velocity": 0.0, "impactor.mass": 5.0, "impactor.velocity": 5.0}))]
+    pub inputs: ItemInputs,
     /// What POST /impact answers (200) for this item.
     pub result: ImpactResponse,
 }
@@ -151,4 +183,45 @@ pub struct SweepResponse {
     pub parameter: String,
     /// One entry per value, in the order of `values` (from `range.min` to `range.max`).
     pub points: Vec<SweepPointAnswer>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::domain::Field;
+
+    #[test]
+    fn the_longest_inputs_fit_their_bound() {
+        let base: crate::domain::Scenario = crate::domain::Scenario::from_values(
+            Model::Shells,
+            &Model::Shells
+                .fields()
+                .iter()
+                .map(|f| match f {
+                    Field::HeadRadius | Field::ImpactorRadius => 0.081_234_567_890_123_45,
+                    Field::HeadThickness | Field::ImpactorThickness => 0.007_123_456_789_012_345,
+                    Field::HeadDensity | Field::ImpactorDensity => 1_901.234_567_890_123_4,
+                    Field::HeadYoungsModulus | Field::ImpactorYoungsModulus => {
+                        6.512_345_678_901_234e9
+                    }
+                    Field::HeadPoissonRatio | Field::ImpactorPoissonRatio => {
+                        0.221_234_567_890_123_4
+                    }
+                    Field::HeadVelocity => -0.123_456_789_012_345_67,
+                    Field::ImpactorVelocity => 5.123_456_789_012_345,
+                    Field::ContactRadius => 0.012_345_678_901_234_567,
+                    Field::ContactE0 => 5.025_123_456_789_012e9,
+                    Field::ContactEInf => 5.691_234_567_890_123e9,
+                    Field::ContactGamma => 0.612_345_678_901_234_5,
+                    _ => 1.234_567_890_123_456_7e-6,
+                })
+                .collect::<Vec<_>>(),
+        )
+        .unwrap_or_else(|e| panic!("{e:?}"));
+        let case = ImpactCase::new(base, crate::domain::OutputSpec::default());
+        let inputs = item_inputs(&case);
+        assert_eq!(inputs.len(), Model::Shells.fields().len() + 1);
+        let bytes = serde_json::to_vec(&inputs).unwrap().len() + r#","inputs":"#.len();
+        assert!(bytes < ITEM_INPUTS_BYTES, "{bytes} bytes");
+    }
 }

@@ -18,6 +18,7 @@ use super::cache::{Answer, InternalError, Solved, Tier};
 use super::core::Engine;
 use super::permits::counted;
 use crate::contract::answer::answer_bytes_bound;
+use crate::contract::many::{item_inputs, ITEM_INPUTS_BYTES};
 use crate::contract::{Problem, ProblemKind};
 use crate::domain::ImpactCase;
 use crate::service::cancel::Cancel;
@@ -55,10 +56,14 @@ pub struct ItemReport {
     /// The bytes this answer holds in its stream's window, given back when the last report
     /// of its chunk is dropped (`None` outside a stream).
     pub held: Option<Arc<Reservation>>,
+    /// The computation answered (`None` for an item that was not valid): its inputs are
+    /// echoed in the batch line.
+    pub case: Option<Arc<ImpactCase>>,
 }
 
 impl ItemReport {
-    /// `{"index":i,"result":<the /impact body>}` or `{"index":i,"problem":<problem>}`.
+    /// `{"index":i,"inputs":{...},"result":<the /impact body>}` (a
+    /// [`crate::contract::many::BatchItemSolved`]) or `{"index":i,"problem":<problem>}`.
     pub fn to_json(&self) -> Vec<u8> {
         let mut out = Vec::with_capacity(self.json_len_hint());
         self.write_json(&mut out);
@@ -72,6 +77,11 @@ impl ItemReport {
         write!(out, "{{\"index\":{}", self.index).expect("a Vec takes every write");
         match &self.answer {
             ItemAnswer::Solved(solved) => {
+                if let Some(case) = &self.case {
+                    out.extend_from_slice(b",\"inputs\":");
+                    serde_json::to_writer(&mut *out, &item_inputs(case))
+                        .expect("numbers serialize");
+                }
                 out.extend_from_slice(b",\"result\":");
                 out.extend_from_slice(&solved.body);
             }
@@ -87,7 +97,13 @@ impl ItemReport {
     pub fn json_len_hint(&self) -> usize {
         let index_digits = self.index.checked_ilog10().unwrap_or(0) as usize + 1;
         let answer = match &self.answer {
-            ItemAnswer::Solved(solved) => solved.body.len(),
+            ItemAnswer::Solved(solved) => {
+                let inputs = self.case.as_ref().map_or(0, |case| {
+                    r#","inputs":"#.len()
+                        + serde_json::to_vec(&item_inputs(case)).map_or(0, |v| v.len())
+                });
+                solved.body.len() + inputs
+            }
             ItemAnswer::Failed(_) => 512,
         };
         r#"{"index":,"result":}"#.len() + index_digits + answer
@@ -109,9 +125,12 @@ struct Job {
 }
 
 impl Job {
-    /// The bytes its answer lines may take: one bound a position.
+    /// The bytes its answer lines may take: one bound a position (the answer and the echoed
+    /// inputs).
     fn bytes(&self) -> usize {
-        answer_bytes_bound(&self.request).saturating_mul(self.indices.len())
+        answer_bytes_bound(&self.request)
+            .saturating_add(ITEM_INPUTS_BYTES)
+            .saturating_mul(self.indices.len())
     }
 }
 
@@ -152,6 +171,7 @@ pub async fn solve_jobs(
                     answer: ItemAnswer::Failed(problem),
                     cache: Tier::Miss,
                     held: None,
+                    case: None,
                 });
             }
         }
@@ -168,7 +188,7 @@ pub async fn solve_jobs(
             Some((answer, tier)) => {
                 for &index in &job.indices {
                     metrics.cache_hit();
-                    let _ = sink.send(report(index, Ok(answer.clone()), tier, None));
+                    let _ = sink.send(report(index, &job.request, Ok(answer.clone()), tier, None));
                 }
             }
             None => misses.push(job),
@@ -273,7 +293,13 @@ async fn worker(
                 let answer = counted(&metrics, || crate::service::impact(&job.request));
                 for &index in &job.indices {
                     metrics.cache_miss();
-                    let report = report(index, answer.clone(), Tier::Miss, chunk_held.clone());
+                    let report = report(
+                        index,
+                        &job.request,
+                        answer.clone(),
+                        Tier::Miss,
+                        chunk_held.clone(),
+                    );
                     let _ = chunk_sink.send(report);
                 }
                 answers.push(answer.ok());
@@ -295,7 +321,13 @@ async fn worker(
                 for job in &jobs[start..end] {
                     for &index in &job.indices {
                         let failure = Err(InternalError(format!("batch chunk failed: {e}")));
-                        let _ = sink.send(report(index, failure, Tier::Miss, held.clone()));
+                        let _ = sink.send(report(
+                            index,
+                            &job.request,
+                            failure,
+                            Tier::Miss,
+                            held.clone(),
+                        ));
                     }
                 }
             }
@@ -305,6 +337,7 @@ async fn worker(
 
 fn report(
     index: usize,
+    case: &Arc<ImpactCase>,
     answer: Result<Answer, InternalError>,
     cache: Tier,
     held: Option<Arc<Reservation>>,
@@ -322,6 +355,7 @@ fn report(
         answer,
         cache,
         held,
+        case: Some(case.clone()),
     }
 }
 
@@ -349,6 +383,7 @@ pub async fn solve_in_order(
                     answer: ItemAnswer::Failed(Problem::internal()),
                     cache: Tier::Miss,
                     held: None,
+                    case: None,
                 }
             })
         })
@@ -412,6 +447,12 @@ mod tests {
     use crate::contract::{Contract, ImpactRequest, Limits};
     use serde_json::Value;
 
+    fn cases_request() -> Value {
+        let cases: Value =
+            serde_json::from_str(include_str!("../../tests/data/impact_cases.json")).unwrap();
+        cases["cases"][0]["request"].clone()
+    }
+
     fn solved(index: usize) -> ItemReport {
         let cases: Value =
             serde_json::from_str(include_str!("../../tests/data/impact_cases.json")).unwrap();
@@ -425,6 +466,7 @@ mod tests {
             answer: ItemAnswer::Solved(Arc::new(Solved { response, body })),
             cache: Tier::Miss,
             held: None,
+            case: Some(Arc::new(request)),
         }
     }
 
@@ -445,6 +487,18 @@ mod tests {
             let value: Value = serde_json::from_slice(&json).unwrap();
             assert_eq!(value["index"], index);
             assert_eq!(value["result"], body);
+            // The inputs are the request's own numbers (the reference case is a shells
+            // scenario given in full, with the default head mass).
+            let request = &cases_request();
+            for (path, x) in value["inputs"].as_object().unwrap() {
+                let given = match path.split_once('.') {
+                    Some((part, name)) => &request[part][name],
+                    None => &request[path.as_str()],
+                };
+                let given = given.as_f64().unwrap_or(4.5);
+                assert_eq!(x.as_f64(), Some(given), "{path}");
+            }
+            assert_eq!(value["inputs"].as_object().unwrap().len(), 18);
             assert_eq!(report.to_line(), [json, b"\n".to_vec()].concat());
         }
         let failed = ItemReport {
@@ -452,6 +506,7 @@ mod tests {
             answer: ItemAnswer::Failed(Problem::internal()),
             cache: Tier::Miss,
             held: None,
+            case: None,
         };
         let value: Value = serde_json::from_slice(&failed.to_json()).unwrap();
         assert_eq!(value["index"], 3);

@@ -2,7 +2,8 @@
 //! ndjson stream, the shared cache and the size limit.
 
 use crate::common::{
-    assert_problem, assert_problem_body, case_body, cases, spawn_app, spawn_app_with,
+    assert_problem, assert_problem_body, batch_inputs_json, case_body, cases, spawn_app,
+    spawn_app_with,
 };
 use serde_json::{json, Value};
 
@@ -75,7 +76,10 @@ async fn a_result_is_byte_for_byte_the_impact_answer() {
         if i > 0 {
             expected.push(b',');
         }
-        expected.extend_from_slice(format!("{{\"index\":{i},\"result\":").as_bytes());
+        let inputs = batch_inputs_json(&case_body(case));
+        expected.extend_from_slice(
+            format!("{{\"index\":{i},\"inputs\":{inputs},\"result\":").as_bytes(),
+        );
         expected.extend_from_slice(&single.bytes().await.unwrap());
         expected.push(b'}');
     }

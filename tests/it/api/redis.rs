@@ -8,7 +8,9 @@
 //! `redis-server` is missing. Each starts its own `redis-server` on a free port, with no
 //! persistence, in its own directory.
 
-use crate::common::{case_body, edited_case, metric_in, spawn_app_with, TestApp};
+use crate::common::{
+    batch_inputs_json, case_body, edited_case, metric_in, spawn_app_with, TestApp,
+};
 use serde_json::json;
 use std::io::{BufRead, BufReader, Write};
 use std::net::TcpStream;
@@ -237,7 +239,11 @@ async fn two_replicas_share_one_redis() {
     assert_eq!(batch.status(), 200);
     assert_eq!(cache_status(&batch), REDIS);
     let batch = batch.bytes().await.unwrap();
-    let expected = [b"[{\"index\":0,\"result\":".as_slice(), &single, b"}]"].concat();
+    let head = format!(
+        "[{{\"index\":0,\"inputs\":{},\"result\":",
+        batch_inputs_json(&other)
+    );
+    let expected = [head.as_bytes(), &single, b"}]"].concat();
     assert_eq!(batch, expected);
 
     // An answer over 1 MiB stays in memory only.

@@ -46,3 +46,19 @@ pub fn edited_case(edit: impl FnOnce(&mut Value)) -> String {
     edit(&mut request);
     request.to_string()
 }
+
+/// The `"inputs"` member a batch line echoes for `body`, a shells request that gives every
+/// body and contact field: those numbers by path, and `head_mass` (4.5 kg when absent), keys
+/// in order.
+pub fn batch_inputs_json(body: &str) -> String {
+    let request: Value = serde_json::from_str(body).expect("JSON");
+    let mut inputs = std::collections::BTreeMap::new();
+    for part in ["head", "impactor", "contact"] {
+        for (name, value) in request[part].as_object().expect("a part") {
+            inputs.insert(format!("{part}.{name}"), value.as_f64().expect("a number"));
+        }
+    }
+    let head_mass = request.get("head_mass").and_then(Value::as_f64);
+    inputs.insert("head_mass".to_owned(), head_mass.unwrap_or(4.5));
+    serde_json::to_string(&inputs).expect("numbers")
+}

@@ -13,7 +13,7 @@ pub use binary::{
     client_runtime, cpu_seconds, free_port, peak_rss_bytes, run, start_binary_with, thread_count,
     BIN,
 };
-pub use cases::{case_body, cases, edited_case, near_lip_cases};
+pub use cases::{batch_inputs_json, case_body, cases, edited_case, near_lip_cases};
 pub use metrics::metric_in;
 pub use problem::{assert_problem, assert_problem_body, error_fields};
 pub use server::{dechunk, read_response, spawn_app, spawn_app_with, test_settings, TestApp};
