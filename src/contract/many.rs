@@ -28,7 +28,9 @@ pub enum BatchItem {
 
 /// The numeric fields of a solved item by path, each in its field's unit: its model's fields
 /// of the field table, and `head_mass` (kg) for the shells model.
-pub type ItemInputs = BTreeMap<String, f64>;
+#[derive(Debug, Clone, Default, PartialEq, Serialize, ToSchema)]
+#[serde(transparent)]
+pub struct ItemInputs(pub BTreeMap<String, f64>);
 
 /// The most bytes the `"inputs"` member of a batch line takes: 18 entries of at most 26 bytes
 /// of path and 25 of number (tested).
@@ -37,7 +39,7 @@ pub const ITEM_INPUTS_BYTES: usize = 2048;
 /// The [`ItemInputs`] of `case`, as it was solved (defaults filled in).
 pub fn item_inputs(case: &ImpactCase) -> ItemInputs {
     let scenario = case.scenario();
-    let mut inputs: ItemInputs = scenario
+    let mut inputs: BTreeMap<String, f64> = scenario
         .model()
         .fields()
         .iter()
@@ -46,7 +48,7 @@ pub fn item_inputs(case: &ImpactCase) -> ItemInputs {
     if scenario.model() == Model::Shells {
         inputs.insert("head_mass".to_owned(), case.head_mass().kilograms());
     }
-    inputs
+    ItemInputs(inputs)
 }
 
 /// A solved item of a batch.
@@ -220,7 +222,7 @@ mod tests {
         .unwrap_or_else(|e| panic!("{e:?}"));
         let case = ImpactCase::new(base, crate::domain::OutputSpec::default());
         let inputs = item_inputs(&case);
-        assert_eq!(inputs.len(), Model::Shells.fields().len() + 1);
+        assert_eq!(inputs.0.len(), Model::Shells.fields().len() + 1);
         let bytes = serde_json::to_vec(&inputs).unwrap().len() + r#","inputs":"#.len();
         assert!(bytes < ITEM_INPUTS_BYTES, "{bytes} bytes");
     }
