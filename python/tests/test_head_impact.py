@@ -112,15 +112,29 @@ def study_table():
     )
 
 
-def test_a_study_is_the_command_lines_table(tmp_path):
-    table = study_table()
-    result = head_impact.study(table, base=RIGID_BASE)
+def cli_study(tmp_path, table, usecols=None):
+    """`head-impact study` of `table`'s CSV over RIGID_BASE, read back as a DataFrame (empty
+    cells of number columns as NaN, of text columns as "")."""
     (tmp_path / "doe.csv").write_text(table.to_csv(index=False))
     (tmp_path / "base.json").write_text(json.dumps(RIGID_BASE))
     code, out, err = cli("study", str(tmp_path / "doe.csv"), "--base", str(tmp_path / "base.json"))
     assert code == 0, err
     (tmp_path / "out.csv").write_bytes(out)
-    expected = pd.read_csv(tmp_path / "out.csv", keep_default_na=False, na_values={c: [""] for c in result.columns if c not in head_impact.TEXT_COLUMNS}, dtype={"warnings": str, "problem": str})
+    columns = usecols or pd.read_csv(tmp_path / "out.csv", nrows=0).columns
+    numbers = [c for c in columns if c not in head_impact.TEXT_COLUMNS]
+    return pd.read_csv(
+        tmp_path / "out.csv",
+        usecols=usecols,
+        keep_default_na=False,
+        na_values={c: [""] for c in numbers},
+        dtype={"warnings": str, "problem": str},
+    )
+
+
+def test_a_study_is_the_command_lines_table(tmp_path):
+    table = study_table()
+    result = head_impact.study(table, base=RIGID_BASE)
+    expected = cli_study(tmp_path, table)
     assert list(result.index) == ["a", "b", "c", "d"]
     pd.testing.assert_frame_equal(result.reset_index(drop=True), expected, check_exact=True)
     # Row c: gamma 1.5 is refused, naming the field; the others are solved.
@@ -151,19 +165,8 @@ def test_a_study_of_text_integer_and_long_float_columns_is_the_command_lines_tab
         }
     )
     result = head_impact.study(table, base=RIGID_BASE)
-    (tmp_path / "doe.csv").write_text(table.to_csv(index=False))
-    (tmp_path / "base.json").write_text(json.dumps(RIGID_BASE))
-    code, out, err = cli("study", str(tmp_path / "doe.csv"), "--base", str(tmp_path / "base.json"))
-    assert code == 0, err
-    (tmp_path / "out.csv").write_bytes(out)
     answer_columns = [c for c in result.columns if c not in table.columns]
-    expected = pd.read_csv(
-        tmp_path / "out.csv",
-        usecols=answer_columns,
-        keep_default_na=False,
-        na_values={c: [""] for c in answer_columns if c not in head_impact.TEXT_COLUMNS},
-        dtype={"warnings": str, "problem": str},
-    )
+    expected = cli_study(tmp_path, table, usecols=answer_columns)
     pd.testing.assert_frame_equal(result[answer_columns], expected, check_exact=True)
     pd.testing.assert_frame_equal(result[list(table.columns)], table, check_exact=True)
     # The shells row is refused for its missing shell fields; the others are solved.

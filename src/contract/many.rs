@@ -2,7 +2,7 @@
 //! the points of `POST /impact/sweep`, each a result or the problem `POST /impact` would
 //! answer for it.
 
-use super::answer::{History, ImpactResponse};
+use super::answer::{answer_bytes_bound, History, ImpactResponse};
 use super::impact::ImpactRequest;
 use super::problem::Problem;
 use crate::domain::{ImpactCase, Model};
@@ -32,10 +32,6 @@ pub enum BatchItem {
 #[serde(transparent)]
 pub struct ItemInputs(pub BTreeMap<String, f64>);
 
-/// The most bytes the `"inputs"` member of a batch line takes: 18 entries of at most 26 bytes
-/// of path and 25 of number (tested).
-pub const ITEM_INPUTS_BYTES: usize = 2048;
-
 /// The [`ItemInputs`] of `case`, as it was solved (defaults filled in).
 pub fn item_inputs(case: &ImpactCase) -> ItemInputs {
     let scenario = case.scenario();
@@ -49,6 +45,39 @@ pub fn item_inputs(case: &ImpactCase) -> ItemInputs {
         inputs.insert("head_mass".to_owned(), case.head_mass().kilograms());
     }
     ItemInputs(inputs)
+}
+
+/// The most bytes serde_json writes for one f64: sign, 17 digits, point, `e-308`.
+const F64_JSON_BYTES: usize = 24;
+
+/// The most bytes of an index: the digits of `usize::MAX`.
+const INDEX_BYTES: usize = 20;
+
+/// An upper bound of the length of [`item_inputs`]`(case)` as JSON, found without formatting
+/// its numbers.
+pub fn item_inputs_json_bound(case: &ImpactCase) -> usize {
+    let entry = |path: &str| path.len() + r#""":,"#.len() + F64_JSON_BYTES;
+    let scenario = case.scenario();
+    let fields: usize = scenario
+        .model()
+        .fields()
+        .iter()
+        .map(|f| entry(f.path()))
+        .sum();
+    let head_mass = if scenario.model() == Model::Shells {
+        entry("head_mass")
+    } else {
+        0
+    };
+    "{}".len() + fields + head_mass
+}
+
+/// An upper bound of the bytes of one solved ndjson batch line of `case` (its end included),
+/// known before it is solved: what a stream's window weighs each of its positions by.
+pub fn solved_line_bytes_bound(case: &ImpactCase) -> usize {
+    answer_bytes_bound(case)
+        .saturating_add(item_inputs_json_bound(case))
+        .saturating_add(r#"{"index":,"inputs":,"result":}"#.len() + INDEX_BYTES + "\n".len())
 }
 
 /// A solved item of a batch.
@@ -223,7 +252,23 @@ mod tests {
         let case = ImpactCase::new(base, crate::domain::OutputSpec::default());
         let inputs = item_inputs(&case);
         assert_eq!(inputs.0.len(), Model::Shells.fields().len() + 1);
-        let bytes = serde_json::to_vec(&inputs).unwrap().len() + r#","inputs":"#.len();
-        assert!(bytes < ITEM_INPUTS_BYTES, "{bytes} bytes");
+        let bytes = serde_json::to_vec(&inputs).unwrap().len();
+        assert!(bytes <= item_inputs_json_bound(&case), "{bytes} bytes");
+    }
+
+    #[test]
+    fn no_f64_is_longer_in_json_than_its_bound() {
+        let mut rng = crate::math::Rng::new(20261224);
+        let longest = (0..200_000)
+            .map(|_| f64::from_bits(rng.next_u64()))
+            .chain([
+                f64::MIN_POSITIVE,
+                -f64::MIN_POSITIVE,
+                f64::MAX,
+                -2.225_073_858_507_201e-308,
+            ])
+            .map(|x| serde_json::to_vec(&x).unwrap().len())
+            .max();
+        assert_eq!(longest, Some(F64_JSON_BYTES));
     }
 }

@@ -17,8 +17,7 @@ use super::budget::{Reservation, Window};
 use super::cache::{Answer, InternalError, Solved, Tier};
 use super::core::Engine;
 use super::permits::counted;
-use crate::contract::answer::answer_bytes_bound;
-use crate::contract::many::{item_inputs, ITEM_INPUTS_BYTES};
+use crate::contract::many::{item_inputs, item_inputs_json_bound, solved_line_bytes_bound};
 use crate::contract::{Problem, ProblemKind};
 use crate::domain::ImpactCase;
 use crate::service::cancel::Cancel;
@@ -93,14 +92,14 @@ impl ItemReport {
         out.push(b'}');
     }
 
-    /// The length of [`Self::to_json`], exact for a solved item (a problem is estimated).
+    /// The length of [`Self::to_json`]: for a solved item an upper bound, found without
+    /// formatting its inputs (a problem is estimated).
     pub fn json_len_hint(&self) -> usize {
         let index_digits = self.index.checked_ilog10().unwrap_or(0) as usize + 1;
         let answer = match &self.answer {
             ItemAnswer::Solved(solved) => {
                 let inputs = self.case.as_ref().map_or(0, |case| {
-                    r#","inputs":"#.len()
-                        + serde_json::to_vec(&item_inputs(case)).map_or(0, |v| v.len())
+                    r#","inputs":"#.len() + item_inputs_json_bound(case)
                 });
                 solved.body.len() + inputs
             }
@@ -128,9 +127,7 @@ impl Job {
     /// The bytes its answer lines may take: one bound a position (the answer and the echoed
     /// inputs).
     fn bytes(&self) -> usize {
-        answer_bytes_bound(&self.request)
-            .saturating_add(ITEM_INPUTS_BYTES)
-            .saturating_mul(self.indices.len())
+        solved_line_bytes_bound(&self.request).saturating_mul(self.indices.len())
     }
 }
 
@@ -483,7 +480,17 @@ mod tests {
                 ..report.clone()
             };
             let json = report.to_json();
-            assert_eq!(json.len(), report.json_len_hint(), "index {index}");
+            let bound = report.json_len_hint();
+            assert!(
+                json.len() <= bound,
+                "index {index}: {} > {bound}",
+                json.len()
+            );
+            assert!(
+                bound - json.len() < 24 * 18,
+                "index {index}: {} of {bound}",
+                json.len()
+            );
             let value: Value = serde_json::from_slice(&json).unwrap();
             assert_eq!(value["index"], index);
             assert_eq!(value["result"], body);

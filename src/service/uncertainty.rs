@@ -12,6 +12,7 @@ use super::cancel::Cancel;
 use super::sampling::{in_stratum, latin_hypercube, stratum_of, Law, Range, Truncated};
 use crate::contract::answer::ImpactResponse;
 use crate::contract::check::Validator;
+use crate::contract::request::set_path;
 use crate::contract::uncertainty::{
     Distribution, OutputStatistics, RiskStatistics, UncertaintyCase, UncertaintyOutputs,
     UncertaintyResponse,
@@ -235,32 +236,10 @@ fn validate(
 ) -> Result<ImpactCase, Vec<FieldError>> {
     let mut point = base.clone();
     for (path, &value) in paths.iter().zip(values) {
-        set(&mut point, path, value);
+        set_path(&mut point, path, Value::from(value));
     }
     let case = ImpactRequest::validate(&Value::Object(point), validator)?;
     Ok(ImpactCase::new(*case.scenario(), OutputSpec::default()).with_head_mass(case.head_mass()))
-}
-
-/// Sets `path` (`a` or `a.b`) of `object` to `value`; a missing or null parent is created, a
-/// parent that is not an object is left for the validation to report.
-fn set(object: &mut Map<String, Value>, path: &str, value: f64) {
-    let number = Value::from(value);
-    match path.split_once('.') {
-        None => {
-            object.insert(path.to_owned(), number);
-        }
-        Some((parent, key)) => {
-            let slot = object
-                .entry(parent.to_owned())
-                .or_insert_with(|| Value::Object(Map::new()));
-            if slot.is_null() {
-                *slot = Value::Object(Map::new());
-            }
-            if let Some(inner) = slot.as_object_mut() {
-                inner.insert(key.to_owned(), number);
-            }
-        }
-    }
 }
 
 /// What the statistics need of one solved sample's /impact answer (the answers themselves,
