@@ -70,6 +70,25 @@ pub struct UncertaintyRequest {
     )]
     #[schema(minimum = 0, maximum = 4294967295u64, example = 7)]
     pub seed: Option<u64>,
+    /// The sensitivity measures besides the statistics, no unit: `rank_correlation`
+    /// (default: Spearman's correlations over a Latin hypercube of `samples` draws) or `sobol`
+    /// (those and Sobol' first-order and total indices, from a Saltelli design of blocks of
+    /// d + 2 evaluations for d varied fields: `samples` is the evaluation budget, and
+    /// floor(samples / (d + 2)) blocks are drawn). Range: one of the two; with `sobol`,
+    /// `samples` at least 2 (d + 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub indices: Option<Indices>,
+}
+
+/// The sensitivity measures of an uncertainty request.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Indices {
+    /// Spearman's rank correlations only.
+    #[default]
+    RankCorrelation,
+    /// Rank correlations and Sobol' first-order and total indices.
+    Sobol,
 }
 
 /// The distribution of one varied field, in that field's unit: exactly one of `normal`,
@@ -170,6 +189,16 @@ pub struct UncertaintyCase {
     pub samples: usize,
     /// The seed (0 if absent).
     pub seed: u32,
+    /// The sensitivity measures asked for.
+    pub indices: Indices,
+}
+
+impl UncertaintyCase {
+    /// The evaluations of one block of the Saltelli design: A, the d rows A with one column of
+    /// B, and B.
+    pub fn block_len(&self) -> usize {
+        self.varied.len() + 2
+    }
 }
 
 impl UncertaintyRequest {
@@ -204,12 +233,27 @@ impl UncertaintyRequest {
                 distribution,
             });
         }
-        Ok(UncertaintyCase {
+        let case = UncertaintyCase {
             base: request.base,
             varied,
             samples: request.samples as usize,
             seed: request.seed.unwrap_or(0) as u32,
-        })
+            indices: request.indices.unwrap_or_default(),
+        };
+        let least = 2 * case.block_len();
+        if case.indices == Indices::Sobol && case.samples < least {
+            return Err(vec![FieldError::new(
+                "samples",
+                format!(
+                    "must be at least {least} with indices \"sobol\" and {} varied field(s) \
+                     (2 blocks of d + 2 = {} evaluations), got {}",
+                    case.varied.len(),
+                    case.block_len(),
+                    case.samples
+                ),
+            )]);
+        }
+        Ok(case)
     }
 }
 
@@ -279,6 +323,43 @@ pub struct OutputStatistics {
     /// is constant or count < 2.
     #[schema(value_type = HashMap<String, Option<f64>>, example = json!({"contact.gamma": -0.31, "impactor.velocity": 0.93}))]
     pub rank_correlation: Map<String, Value>,
+    /// Sobol' indices of this output; present only with `indices: "sobol"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sobol: Option<SobolAnalysis>,
+}
+
+/// The Sobol' indices of one output over the blocks of a Saltelli design.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct SobolAnalysis {
+    /// Blocks the indices are over, a count (1): those whose d + 2 evaluations all have the
+    /// output. Range: 0 to floor(samples / (d + 2)).
+    #[schema(minimum = 0, example = 400)]
+    pub blocks: usize,
+    /// The indices of each varied field, keyed by its path in the order of `vary`.
+    #[schema(value_type = HashMap<String, SobolIndices>)]
+    pub indices: Map<String, Value>,
+}
+
+/// The first-order and total Sobol' indices of one field for one output (each 1, a share of
+/// the output's variance), with 95 % bootstrap confidence intervals; every member is `null`
+/// when the output is constant over the blocks or fewer than 2 blocks have it.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct SobolIndices {
+    /// First-order index S_i (1): the share of the variance the field causes alone
+    /// (Saltelli et al. 2010 estimator). Range: about 0 to 1 (an estimate may fall outside).
+    #[schema(example = 0.31)]
+    pub first_order: Option<f64>,
+    /// 95 % confidence interval of `first_order` ([low, high], 1): the estimate plus or minus
+    /// 1.96 standard deviations of its bootstrap over the blocks.
+    #[schema(example = json!([0.27, 0.35]))]
+    pub first_order_interval_95: Option<[f64; 2]>,
+    /// Total index S_Ti (1): the share the field causes alone and through its interactions
+    /// (Jansen's estimator). Range: about 0 to 1, at least `first_order` up to sampling error.
+    #[schema(example = 0.44)]
+    pub total: Option<f64>,
+    /// 95 % confidence interval of `total` ([low, high], 1), as for `first_order`.
+    #[schema(example = json!([0.40, 0.48]))]
+    pub total_interval_95: Option<[f64; 2]>,
 }
 
 /// The answer of POST /impact/uncertainty.
@@ -293,7 +374,8 @@ pub struct OutputStatistics {
             "impactor.velocity": 0.99}}}
 }))]
 pub struct UncertaintyResponse {
-    /// Number of samples drawn, a count (1), as asked.
+    /// Number of samples drawn, a count (1): as asked, or with `indices: "sobol"` the
+    /// evaluations of the whole blocks that fit in it.
     #[schema(example = 2000)]
     pub samples: usize,
     /// The seed used, a dimensionless integer (1). Range: 0 to 4294967295.

@@ -2,7 +2,10 @@
 //! answers ([`summarise`]).
 //!
 //! The samples are a Latin hypercube over the varied fields (seeded, see [`super::sampling`]),
-//! each field's distribution truncated to the field's range in the contract. Every sample is
+//! each field's distribution truncated to the field's range in the contract. For Sobol'
+//! indices they are a Saltelli design instead: blocks A, A_B^(1..d), B of independent draws A
+//! and B (Monte Carlo), whose outputs [`crate::math::sobol`] reduces to first-order and total
+//! indices; the other statistics are over the rows A and B. Every sample is
 //! the base with the drawn values written in, validated exactly as a `POST /impact` body, so
 //! it is solved and cached as that request would be. A sample that breaks a rule between
 //! fields (e0 <= e_inf, thickness < radius, the bodies approach) is drawn again, first within
@@ -14,11 +17,12 @@ use crate::contract::answer::ImpactResponse;
 use crate::contract::check::Validator;
 use crate::contract::request::set_path;
 use crate::contract::uncertainty::{
-    Distribution, OutputStatistics, RiskStatistics, UncertaintyCase, UncertaintyOutputs,
-    UncertaintyResponse,
+    Distribution, Indices, OutputStatistics, RiskStatistics, SobolAnalysis, SobolIndices,
+    UncertaintyCase, UncertaintyOutputs, UncertaintyResponse,
 };
 use crate::contract::{ImpactRequest, Problem};
 use crate::domain::{FieldError, ImpactCase, Num, OutputSpec};
+use crate::math::sobol::sobol_indices;
 use crate::math::Rng;
 use serde_json::{Map, Value};
 
@@ -39,6 +43,9 @@ const FAILED_PREFIX: usize = 32;
 /// Offset of the redraw generator's seed from the hypercube's: another stream, so that a
 /// redraw does not shift the other samples.
 const REDRAW_STREAM: u64 = 0x5EED_0F4E_D4A3_0000;
+
+/// Offset of the seed of the Sobol' indices' bootstrap: the same resamples for every output.
+const BOOTSTRAP_STREAM: u64 = 0xB007_5742_0000_0001;
 
 /// The drawn samples of a request.
 #[derive(Debug, Clone)]
@@ -115,25 +122,31 @@ pub fn draw(
             return Err(faults);
         }
     }
-    let n = case.samples;
+    let d = laws.len();
     let mut rng = Rng::new(u64::from(case.seed));
-    let strata = latin_hypercube(n, laws.len(), &mut rng);
-    let mut truncated = vec![0; laws.len()];
-    for point in &strata {
-        for (j, &u) in point.iter().enumerate() {
-            truncated[j] += usize::from(laws[j].outside(u));
+    // The points drawn: a Latin hypercube of `samples` rows, or for Sobol' indices the rows
+    // A and B of each block side by side, drawn independently (a Monte Carlo design, as the
+    // bootstrap of the indices assumes).
+    let points = match case.indices {
+        Indices::RankCorrelation => latin_hypercube(case.samples, d, &mut rng),
+        Indices::Sobol => (0..case.samples / case.block_len())
+            .map(|_| (0..2 * d).map(|_| rng.open01()).collect())
+            .collect(),
+    };
+    let n = points.len();
+    let mut truncated = vec![0; d];
+    for point in &points {
+        for (column, &u) in point.iter().enumerate() {
+            truncated[column % d] += usize::from(laws[column % d].outside(u));
         }
     }
     let mut redraw = Rng::new(u64::from(case.seed) ^ REDRAW_STREAM);
     let mut redrawn = 0;
-    let mut values = Vec::with_capacity(n);
-    let mut jobs = Vec::with_capacity(n);
-    let mut first_faults: Option<Vec<FieldError>> = None;
-    let mut redraws_left = REDRAWS_PER_SAMPLE * n + REDRAWS_IN_STRATUM + REDRAWS_ANYWHERE;
-    for (index, point) in strata.iter().enumerate() {
-        if index == FAILED_PREFIX && jobs.iter().all(Result::is_err) || cancel.is_cancelled() {
-            break;
-        }
+    let mut redraws_left =
+        REDRAWS_PER_SAMPLE * case.samples + REDRAWS_IN_STRATUM + REDRAWS_ANYWHERE;
+    // The values of one point of `d` coordinates, drawn again (within its strata first) while
+    // they break a rule between fields.
+    let mut draw_point = |point: &[f64]| {
         let mut x: Vec<f64> = point
             .iter()
             .enumerate()
@@ -166,15 +179,40 @@ pub fn draw(
                 }
             }
         }
-        if let Err(faults) = &result {
-            first_faults.get_or_insert_with(|| faults.clone());
+        (x, result)
+    };
+    let mut drawn: Vec<(Vec<f64>, Result<ImpactCase, Vec<FieldError>>)> =
+        Vec::with_capacity(case.samples);
+    for (index, point) in points.iter().enumerate() {
+        if index == FAILED_PREFIX && drawn.iter().all(|(_, r)| r.is_err()) || cancel.is_cancelled()
+        {
+            break;
         }
-        values.push(x);
-        jobs.push(result.map_err(Problem::invalid));
+        match case.indices {
+            Indices::RankCorrelation => drawn.push(draw_point(point)),
+            Indices::Sobol => {
+                // A, each A_B^(i) (A with field i of B), B: the order SALib reads.
+                let (a, a_result) = draw_point(&point[..d]);
+                let (b, b_result) = draw_point(&point[d..]);
+                drawn.push((a.clone(), a_result));
+                for i in 0..d {
+                    let mut x = a.clone();
+                    x[i] = b[i];
+                    let result = validate(&case.base, &paths, &x, validator);
+                    drawn.push((x, result));
+                }
+                drawn.push((b, b_result));
+            }
+        }
     }
-    if jobs.iter().all(Result::is_err) {
-        return Err(base_faults(first_faults.unwrap_or_default().into_iter()));
+    if drawn.iter().all(|(_, r)| r.is_err()) {
+        let first = drawn.into_iter().find_map(|(_, r)| r.err());
+        return Err(base_faults(first.unwrap_or_default().into_iter()));
     }
+    let (values, jobs) = drawn
+        .into_iter()
+        .map(|(x, result)| (x, result.map_err(Problem::invalid)))
+        .unzip();
     Ok(Draws {
         values,
         jobs,
@@ -320,12 +358,31 @@ pub fn summarise(
         .filter_map(|(i, f)| f.as_ref().map(|f| (i, f)))
         .collect();
     let paths: Vec<&str> = case.varied.iter().map(|v| v.field.path.as_str()).collect();
+    // The samples of the statistics: every one, or of a Saltelli design its rows A and B
+    // (the rows A_B^(i) are draws of the same distribution, but each shares all fields but
+    // one with its A: they would shrink the standard error below the truth).
+    let block = case.block_len();
+    let is_sample = |i: usize| {
+        case.indices == Indices::RankCorrelation || {
+            let row = i % block;
+            row == 0 || row == block - 1
+        }
+    };
+    let samples: Vec<(usize, &SampleFigures)> = solved
+        .iter()
+        .copied()
+        .filter(|&(i, _)| is_sample(i))
+        .collect();
     let of = |unit: &str, figure: &dyn Fn(&SampleFigures) -> Option<f64>| {
-        let (samples, ys): (Vec<usize>, Vec<f64>) = solved
+        let (indices, ys): (Vec<usize>, Vec<f64>) = samples
             .iter()
             .filter_map(|&(i, f)| figure(f).map(|y| (i, y)))
             .unzip();
-        statistics(unit, &ys, &samples, &draws.values, &paths)
+        let mut statistics = statistics(unit, &ys, &indices, &draws.values, &paths);
+        if case.indices == Indices::Sobol {
+            statistics.sobol = Some(sobol_analysis(case, figures, figure, &paths));
+        }
+        statistics
     };
     let risk = levels
         .iter()
@@ -364,9 +421,49 @@ pub fn summarise(
     };
     Summary {
         response,
-        peak_force: solved.iter().map(|(_, f)| f.peak_force).collect(),
-        hic15: solved.iter().map(|(_, f)| f.hic15).collect(),
+        peak_force: samples.iter().map(|(_, f)| f.peak_force).collect(),
+        hic15: samples.iter().map(|(_, f)| f.hic15).collect(),
     }
+}
+
+/// The Sobol' indices of one output over the whole blocks of the design whose every
+/// evaluation has it ([`crate::math::sobol`]).
+fn sobol_analysis(
+    case: &UncertaintyCase,
+    figures: &[Option<SampleFigures>],
+    figure: &dyn Fn(&SampleFigures) -> Option<f64>,
+    paths: &[&str],
+) -> SobolAnalysis {
+    let mut y = Vec::with_capacity(figures.len());
+    let mut blocks = 0;
+    for block in figures.chunks_exact(case.block_len()) {
+        let outputs: Option<Vec<f64>> = block.iter().map(|f| f.as_ref().and_then(figure)).collect();
+        if let Some(outputs) = outputs {
+            y.extend(outputs);
+            blocks += 1;
+        }
+    }
+    let mut rng = Rng::new(u64::from(case.seed) ^ BOOTSTRAP_STREAM);
+    let found = sobol_indices(&y, paths.len(), &mut rng);
+    let indices = paths
+        .iter()
+        .enumerate()
+        .map(|(i, path)| {
+            let input = found.as_ref().map(|all| all[i]);
+            let finite = |x: f64| x.is_finite().then_some(x);
+            let interval =
+                |[lo, hi]: [f64; 2]| (lo.is_finite() && hi.is_finite()).then_some([lo, hi]);
+            let indices = SobolIndices {
+                first_order: input.and_then(|x| finite(x.first_order.value)),
+                first_order_interval_95: input.and_then(|x| interval(x.first_order.interval_95)),
+                total: input.and_then(|x| finite(x.total.value)),
+                total_interval_95: input.and_then(|x| interval(x.total.interval_95)),
+            };
+            let value = serde_json::to_value(indices).expect("numbers serialize");
+            ((*path).to_owned(), value)
+        })
+        .collect();
+    SobolAnalysis { blocks, indices }
 }
 
 /// The statistics of `ys`, the output of samples `samples` (whose field values are
@@ -412,6 +509,7 @@ fn statistics(
         standard_error: sd.map(|s| s / (n as f64).sqrt()),
         percentiles,
         rank_correlation,
+        sobol: None,
     }
 }
 
