@@ -55,7 +55,7 @@ pub struct InputIndices {
 /// constant over A and B (no variance to share out).
 pub fn sobol_indices(y: &[f64], d: usize, rng: &mut Rng) -> Option<Vec<InputIndices>> {
     let step = d + 2;
-    if d == 0 || y.len() % step != 0 || y.len() / step < 2 {
+    if d == 0 || !y.len().is_multiple_of(step) || y.len() / step < 2 {
         return None;
     }
     let n = y.len() / step;

@@ -47,6 +47,9 @@ const REDRAW_STREAM: u64 = 0x5EED_0F4E_D4A3_0000;
 /// Offset of the seed of the Sobol' indices' bootstrap: the same resamples for every output.
 const BOOTSTRAP_STREAM: u64 = 0xB007_5742_0000_0001;
 
+/// A sample's computation, or the faults of its draw.
+type Validated = Result<ImpactCase, Vec<FieldError>>;
+
 /// The drawn samples of a request.
 #[derive(Debug, Clone)]
 pub struct Draws {
@@ -181,8 +184,7 @@ pub fn draw(
         }
         (x, result)
     };
-    let mut drawn: Vec<(Vec<f64>, Result<ImpactCase, Vec<FieldError>>)> =
-        Vec::with_capacity(case.samples);
+    let mut drawn: Vec<(Vec<f64>, Validated)> = Vec::with_capacity(case.samples);
     for (index, point) in points.iter().enumerate() {
         if index == FAILED_PREFIX && drawn.iter().all(|(_, r)| r.is_err()) || cancel.is_cancelled()
         {
