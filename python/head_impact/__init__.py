@@ -39,6 +39,7 @@ __all__ = [
     "fit",
     "severity",
     "uncertainty",
+    "uncertainty_samples",
     "Problem",
     "MalformedRequest",
     "InvalidRequest",
@@ -173,12 +174,37 @@ def uncertainty(request: Mapping[str, Any]) -> dict:
 
     ``request``: ``base`` (an /impact request), ``vary`` (field path -> ``{"normal": {"mean",
     "sd"}}``, ``{"lognormal": {"median", "gsd"}}`` or ``{"uniform": {"min", "max"}}``, in the
-    field's unit), ``samples`` (a count) and ``seed``. The answer's ``outputs`` give, for each
-    figure, its ``unit``, ``mean``, ``sd``, ``percentiles`` and rank correlations.
+    field's unit), ``samples`` (a count), ``seed`` and ``indices`` (``"rank_correlation"``,
+    default, or ``"sobol"``). The answer's ``outputs`` give, for each figure, its ``unit``,
+    ``mean``, ``sd``, ``percentiles``, rank correlations and, with ``"sobol"``, the Sobol'
+    first-order and total indices of each varied field (``sobol["indices"]``).
 
     Raises :class:`InvalidRequest` or :class:`MalformedRequest`.
     """
     return _call(_head_impact.uncertainty, request)
+
+
+def uncertainty_samples(request: Mapping[str, Any]) -> pd.DataFrame:
+    """The samples of :func:`uncertainty` (the same request), one row each in the order drawn:
+    POST /impact/uncertainty/csv as a DataFrame.
+
+    Columns: the varied fields (their units), then those of :func:`study`'s answer after its
+    inputs (``peak_force`` N, ..., ``warnings``, ``problem``). With ``"indices": "sobol"`` each
+    block of d + 2 rows (d varied fields) is A, A with each varied field in turn taken from B,
+    and B: the layout SALib's ``sobol.analyze(problem, Y, calc_second_order=False)`` reads.
+
+    Raises :class:`InvalidRequest` or :class:`MalformedRequest`.
+    """
+    body = json.dumps(dict(request), allow_nan=False).encode()
+    status, answer = _head_impact.uncertainty(body, True)
+    if status != 200:
+        _raise(status, answer)
+    return pd.read_csv(
+        io.BytesIO(answer),
+        dtype={c: str for c in TRAILING_COLUMNS},
+        keep_default_na=False,
+        na_values={c: [""] for c in _FIGURE_UNITS},
+    )
 
 
 def _plain(value: Any) -> Any:

@@ -96,14 +96,21 @@ fn severity(py: Python<'_>, body: &[u8]) -> PyResult<(u16, Py<PyBytes>)> {
     Ok(answered(py, result))
 }
 
-/// POST /impact/uncertainty (JSON): `(status, body)` for a request body.
+/// POST /impact/uncertainty: `(status, body)` for a request body; the body is the JSON
+/// statistics, or with `samples` the CSV table of the samples (POST /impact/uncertainty/csv).
 #[pyfunction]
-fn uncertainty(py: Python<'_>, body: &[u8]) -> PyResult<(u16, Py<PyBytes>)> {
+#[pyo3(signature = (body, samples = false))]
+fn uncertainty(py: Python<'_>, body: &[u8], samples: bool) -> PyResult<(u16, Py<PyBytes>)> {
     let shared = shared()?;
     let body = Bytes::copy_from_slice(body);
+    let encoding = if samples {
+        Encoding::Csv
+    } else {
+        Encoding::Json
+    };
     let result = py.allow_threads(|| {
         shared.runtime.block_on(async {
-            head_impact::engine::uncertainty::answer(&shared.engine, body, Encoding::Json)
+            head_impact::engine::uncertainty::answer(&shared.engine, body, encoding)
                 .await
                 .map(|(answer, _tier)| answer.to_vec())
         })

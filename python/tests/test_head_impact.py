@@ -212,6 +212,70 @@ def test_severity_fit_and_uncertainty_answer_as_the_service():
     assert relative(spread["outputs"]["peak_force"]["mean"], at_5) < 1e-3
 
 
+SOBOL_REQUEST = {
+    "base": RIGID_BASE,
+    "vary": {
+        "impactor.velocity": {"uniform": {"min": 3.0, "max": 6.0}},
+        "impactor.mass": {"uniform": {"min": 2.0, "max": 6.0}},
+        "contact.gamma": {"uniform": {"min": 0.3, "max": 0.9}},
+    },
+    "samples": 1002,
+    "seed": 5,
+    "indices": "sobol",
+}
+
+
+def test_sobol_indices_are_salibs_of_the_same_samples():
+    from SALib.analyze import sobol
+
+    answer = head_impact.uncertainty(SOBOL_REQUEST)
+    samples = head_impact.uncertainty_samples(SOBOL_REQUEST)
+    names = list(SOBOL_REQUEST["vary"])
+    d = len(names)
+    # 200 whole blocks of d + 2 evaluations within the budget of 1002.
+    assert answer["samples"] == len(samples) == 200 * (d + 2)
+    assert (samples["problem"] == "").all()
+    # The layout SALib reads: A, A with field i of B, B.
+    x = samples[names].to_numpy().reshape(200, d + 2, d)
+    a, b = x[:, 0, :], x[:, d + 1, :]
+    for i in range(d):
+        expected = a.copy()
+        expected[:, i] = b[:, i]
+        assert (x[:, 1 + i, :] == expected).all()
+    problem = {"num_vars": d, "names": names, "bounds": [[0.0, 1.0]] * d}
+    for output in ["peak_force", "time_of_peak", "impulse", "hic15"]:
+        found = sobol.analyze(problem, samples[output].to_numpy(), calc_second_order=False, seed=1)
+        ours = answer["outputs"][output]["sobol"]
+        assert ours["blocks"] == 200
+        for i, name in enumerate(names):
+            assert abs(ours["indices"][name]["first_order"]["value"] - found["S1"][i]) <= 1e-9, (output, name)
+            assert abs(ours["indices"][name]["total"]["value"] - found["ST"][i]) <= 1e-9, (output, name)
+
+
+def test_a_peak_force_linear_in_velocity_gets_the_sobol_index_its_variance_share_predicts():
+    """The rigid law is linear: F = v g(mass, gamma) with v independent of g, so
+    S_v = Var(v) E[g]^2 / Var(F) and S_Tv = Var(v) E[g^2] / Var(F)."""
+    request = dict(SOBOL_REQUEST, samples=12000)
+    answer = head_impact.uncertainty(request)
+    samples = head_impact.uncertainty_samples(request)
+    v, force = samples["impactor.velocity"].to_numpy(), samples["peak_force"].to_numpy()
+    # Rows A_B^(velocity) differ from A in the velocity alone: the force scales with it.
+    blocks = force.reshape(-1, 5)
+    speeds = v.reshape(-1, 5)
+    assert np.allclose(blocks[:, 1] / blocks[:, 0], speeds[:, 1] / speeds[:, 0], rtol=1e-9, atol=0)
+    g = force / v
+    var_v, mean_v = (6.0 - 3.0) ** 2 / 12.0, 4.5
+    var_f = (var_v + mean_v**2) * np.mean(g**2) - mean_v**2 * np.mean(g) ** 2
+    velocity = answer["outputs"]["peak_force"]["sobol"]["indices"]["impactor.velocity"]
+    for key, predicted in [
+        ("first_order", var_v * np.mean(g) ** 2 / var_f),
+        ("total", var_v * np.mean(g**2) / var_f),
+    ]:
+        lo, hi = velocity[key]["interval_95"]
+        assert lo <= predicted <= hi, (key, predicted, velocity)
+        assert hi - lo < 0.1, velocity
+
+
 def test_help_says_what_to_pass_with_units():
     text = head_impact.study.__doc__
     for words in ("impactor.velocity", "(m/s)", "peak_force", "(N)", "problem", "base"):

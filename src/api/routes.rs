@@ -38,6 +38,7 @@ pub fn operations() -> Vec<(Guard, UtoipaMethodRouter<AppState>)> {
         (Counted, routes!(sweep::sweep_csv)),
         (Counted, routes!(uncertainty::uncertainty)),
         (Counted, routes!(uncertainty::uncertainty_svg)),
+        (Counted, routes!(uncertainty::uncertainty_csv)),
         (Counted, routes!(roots::roots)),
         (Counted, routes!(fit::fit)),
         (Counted, routes!(locus::root_locus)),

@@ -9,7 +9,7 @@
 use super::cache_status::with_cache_status;
 use super::documented::{NotAcceptable, PostErrors};
 use super::extract::JsonBody;
-use super::negotiate::{self, SVG};
+use super::negotiate::{self, CSV, SVG};
 use super::represent;
 use super::state::AppState;
 use crate::contract::uncertainty::{UncertaintyRequest, UncertaintyResponse};
@@ -24,7 +24,9 @@ use axum::response::{IntoResponse, Response};
 /// answers the same bytes), each the base with the drawn values, solved as `POST /impact`
 /// would. A draw outside a field's range comes from the distribution truncated to the range
 /// (counted in `truncated`); a draw that breaks a rule between fields is drawn again (counted
-/// in `redrawn`). `Accept: image/svg+xml` answers as `POST /impact/uncertainty/svg` does.
+/// in `redrawn`). With `indices: "sobol"` the samples are a Saltelli design instead, and each
+/// output gains Sobol' first-order and total indices. `Accept: image/svg+xml` answers as
+/// `POST /impact/uncertainty/svg` does, `Accept: text/csv` as `POST /impact/uncertainty/csv`.
 #[utoipa::path(
     post,
     path = "/impact/uncertainty",
@@ -51,7 +53,7 @@ pub async fn uncertainty(
     headers: HeaderMap,
     body: Result<JsonBody, Problem>,
 ) -> Response {
-    let response = match negotiate::choose(&headers, negotiate::PLOTTED) {
+    let response = match negotiate::choose(&headers, negotiate::SWEPT) {
         Ok(media) => answered(&state, body, media).await,
         Err(problem) => problem.into_response(),
     };
@@ -80,6 +82,30 @@ pub async fn uncertainty_svg(
     body: Result<JsonBody, Problem>,
 ) -> Response {
     answered(&state, body, SVG).await
+}
+
+/// The samples as a table, one line each in the order drawn.
+#[utoipa::path(
+    post,
+    path = "/impact/uncertainty/csv",
+    tag = "impact",
+    operation_id = "impact_uncertainty_csv",
+    request_body(content = UncertaintyRequest, content_type = "application/json",
+        description = "A base /impact request, the distributions of the varied fields, the number of samples and the seed."),
+    responses(
+        (status = 200, description = "The table of the samples (`text/csv; charset=utf-8; header=present`): the varied fields in their units, then the columns of POST /impact/study's answer, a line a sample in the order drawn; with `indices: \"sobol\"` each block of d + 2 lines is A, A with each varied field in turn taken from B, and B (the layout SALib's `sobol.analyze` reads).",
+            body = String, content_type = "text/csv",
+            example = json!("impactor.velocity,contact.gamma,peak_force,...,warnings,problem\n3.27,0.61,8812.4,...,,\n")),
+        (status = 422, description = "As for POST /impact/uncertainty.",
+            body = Problem, content_type = "application/problem+json"),
+        PostErrors,
+    )
+)]
+pub async fn uncertainty_csv(
+    State(state): State<AppState>,
+    body: Result<JsonBody, Problem>,
+) -> Response {
+    answered(&state, body, CSV).await
 }
 
 async fn answered(

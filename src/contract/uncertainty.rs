@@ -340,26 +340,29 @@ pub struct SobolAnalysis {
     pub indices: Map<String, Value>,
 }
 
-/// The first-order and total Sobol' indices of one field for one output (each 1, a share of
-/// the output's variance), with 95 % bootstrap confidence intervals; every member is `null`
-/// when the output is constant over the blocks or fewer than 2 blocks have it.
+/// The first-order and total Sobol' indices of one field for one output (each a share of the
+/// output's variance); each is `null` when the output is constant over the blocks or fewer
+/// than 2 blocks have it.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct SobolIndices {
-    /// First-order index S_i (1): the share of the variance the field causes alone
-    /// (Saltelli et al. 2010 estimator). Range: about 0 to 1 (an estimate may fall outside).
+    /// First-order index S_i: the share of the variance the field causes alone (Saltelli et
+    /// al. 2010 estimator).
+    pub first_order: Option<SobolIndex>,
+    /// Total index S_Ti: the share the field causes alone and through its interactions
+    /// (Jansen's estimator); at least `first_order` up to sampling error.
+    pub total: Option<SobolIndex>,
+}
+
+/// One Sobol' index and its 95 % confidence interval.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct SobolIndex {
+    /// The estimate (1). Range: about 0 to 1 (an estimate may fall outside).
     #[schema(example = 0.31)]
-    pub first_order: Option<f64>,
-    /// 95 % confidence interval of `first_order` ([low, high], 1): the estimate plus or minus
-    /// 1.96 standard deviations of its bootstrap over the blocks.
+    pub value: f64,
+    /// 95 % confidence interval ([low, high], 1): the estimate plus or minus 1.96 standard
+    /// deviations of its bootstrap over the blocks; `null` if that is not finite.
     #[schema(example = json!([0.27, 0.35]))]
-    pub first_order_interval_95: Option<[f64; 2]>,
-    /// Total index S_Ti (1): the share the field causes alone and through its interactions
-    /// (Jansen's estimator). Range: about 0 to 1, at least `first_order` up to sampling error.
-    #[schema(example = 0.44)]
-    pub total: Option<f64>,
-    /// 95 % confidence interval of `total` ([low, high], 1), as for `first_order`.
-    #[schema(example = json!([0.40, 0.48]))]
-    pub total_interval_95: Option<[f64; 2]>,
+    pub interval_95: Option<[f64; 2]>,
 }
 
 /// The answer of POST /impact/uncertainty.

@@ -6,6 +6,7 @@ use super::cache::Tier;
 use super::core::Engine;
 use super::jobs::{solve_jobs, ItemAnswer, ItemReport, TierOfAll};
 use super::render::Encoding;
+use crate::contract::study::FigureTable;
 use crate::contract::uncertainty::{UncertaintyRequest, UncertaintyResponse};
 use crate::contract::Problem;
 use crate::contract::Request;
@@ -16,7 +17,8 @@ use bytes::Bytes;
 use tokio::sync::mpsc;
 
 /// The whole computation behind `POST /impact/uncertainty` with this engine's cache and permits:
-/// the answer of `body` in `encoding` (JSON, or the SVG histograms; CSV is answered as JSON) and the cache tier that answered every
+/// the answer of `body` in `encoding` (JSON, the SVG histograms, or the CSV table of the
+/// samples in the order drawn: the varied fields, then the columns of a study's answer) and the cache tier that answered every
 /// valid sample ([`Tier::Miss`] if any was solved). The benchmark `benches/uncertainty.rs` measures it.
 ///
 /// # Errors
@@ -51,7 +53,16 @@ pub async fn answer(
     let mut figures: Vec<Option<SampleFigures>> = vec![None; count];
     let mut levels: Option<Vec<(String, String)>> = None;
     let mut tier = TierOfAll::default();
+    // The CSV answer is the table of the samples, a line each, written as its answer arrives.
+    let paths: Vec<String> = case.varied.iter().map(|v| v.field.path.clone()).collect();
+    let table = FigureTable::new(paths);
+    let mut lines: Vec<Vec<u8>> = Vec::new();
+    if encoding == Encoding::Csv {
+        lines.resize(count, Vec::new());
+    }
+    let values = &draws.values;
     let collect = async {
+        let mut numbers = ryu::Buffer::new();
         while let Some(report) = reports.recv().await {
             let report: ItemReport = report;
             if let ItemAnswer::Solved(solved) = &report.answer {
@@ -60,11 +71,25 @@ pub async fn answer(
                     *slot = Some(SampleFigures::of(&solved.response));
                 }
             }
+            if let (Some(line), Some(x)) = (lines.get_mut(report.index), values.get(report.index)) {
+                let cells: Vec<String> = x.iter().map(|v| numbers.format(*v).to_owned()).collect();
+                let cells: Vec<&str> = cells.iter().map(String::as_str).collect();
+                let answer = match &report.answer {
+                    ItemAnswer::Solved(solved) => Ok(&solved.response),
+                    ItemAnswer::Failed(problem) => Err(problem),
+                };
+                table.write_row(line, &cells, answer);
+            }
             tier.add(&report);
         }
     };
     tokio::join!(solve_jobs(engine, jobs, sink, None), collect);
     let hit = tier.tier();
+    if encoding == Encoding::Csv {
+        let mut body = table.header_line();
+        body.extend(lines.concat());
+        return Ok((Bytes::from(body), hit));
+    }
     let body = tokio::task::spawn_blocking(move || {
         let levels = levels.unwrap_or_default();
         let summary = crate::service::uncertainty::summarise(&case, &draws, &figures, &levels);

@@ -17,12 +17,12 @@ use crate::contract::answer::ImpactResponse;
 use crate::contract::check::Validator;
 use crate::contract::request::set_path;
 use crate::contract::uncertainty::{
-    Distribution, Indices, OutputStatistics, RiskStatistics, SobolAnalysis, SobolIndices,
-    UncertaintyCase, UncertaintyOutputs, UncertaintyResponse,
+    Distribution, Indices, OutputStatistics, RiskStatistics, SobolAnalysis, SobolIndex,
+    SobolIndices, UncertaintyCase, UncertaintyOutputs, UncertaintyResponse,
 };
 use crate::contract::{ImpactRequest, Problem};
 use crate::domain::{FieldError, ImpactCase, Num, OutputSpec};
-use crate::math::sobol::sobol_indices;
+use crate::math::sobol::{sobol_indices, Index};
 use crate::math::Rng;
 use serde_json::{Map, Value};
 
@@ -452,14 +452,16 @@ fn sobol_analysis(
         .enumerate()
         .map(|(i, path)| {
             let input = found.as_ref().map(|all| all[i]);
-            let finite = |x: f64| x.is_finite().then_some(x);
-            let interval =
-                |[lo, hi]: [f64; 2]| (lo.is_finite() && hi.is_finite()).then_some([lo, hi]);
+            let index = |x: Index| {
+                let [lo, hi] = x.interval_95;
+                x.value.is_finite().then(|| SobolIndex {
+                    value: x.value,
+                    interval_95: (lo.is_finite() && hi.is_finite()).then_some([lo, hi]),
+                })
+            };
             let indices = SobolIndices {
-                first_order: input.and_then(|x| finite(x.first_order.value)),
-                first_order_interval_95: input.and_then(|x| interval(x.first_order.interval_95)),
-                total: input.and_then(|x| finite(x.total.value)),
-                total_interval_95: input.and_then(|x| interval(x.total.interval_95)),
+                first_order: input.and_then(|x| index(x.first_order)),
+                total: input.and_then(|x| index(x.total)),
             };
             let value = serde_json::to_value(indices).expect("numbers serialize");
             ((*path).to_owned(), value)

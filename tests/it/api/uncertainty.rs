@@ -1,6 +1,6 @@
 //! POST /impact/uncertainty over HTTP: the statistics against an output that is linear in the
 //! varied field, reproducible bytes per seed (and the cache), truncation and redraws counted,
-//! errors naming the field, and the SVG histograms.
+//! errors naming the field, the SVG histograms, Sobol' indices and the CSV of the samples.
 
 use crate::common::{assert_problem, cases, error_fields, spawn_app, spawn_app_with};
 use serde_json::{json, Value};
@@ -200,6 +200,17 @@ async fn invalid_requests_name_the_field() {
             vec!["vary.contact.gamma"],
         ),
         (
+            // Sobol' indices of one field need 2 blocks of 3 evaluations.
+            json!({"base": base(), "samples": 5, "indices": "sobol",
+                   "vary": gamma(json!({"uniform": {"min": 0.5, "max": 0.7}}))}),
+            vec!["samples"],
+        ),
+        (
+            json!({"base": base(), "samples": 10, "indices": "sobel",
+                   "vary": gamma(json!({"uniform": {"min": 0.5, "max": 0.7}}))}),
+            vec!["indices"],
+        ),
+        (
             {
                 let mut bad = base();
                 bad["head"]["thickness"] = json!(0.09);
@@ -239,4 +250,93 @@ async fn the_svg_answer_holds_both_histograms() {
         assert!(text.contains("HIC15 (50 samples)"), "HIC15 title");
         assert!(text.matches("<rect").count() >= 10, "bars");
     }
+}
+
+/// `indices: "sobol"`: the budget of 203 evaluations holds 50 blocks of 4 (two varied fields);
+/// every output gains the indices of both fields in the order of `vary`, over every block,
+/// each estimate inside its interval; the velocity, which the peak force is proportional to,
+/// drives it more than gamma. The CSV answer is the 200 samples in the order drawn, the same
+/// bytes by `Accept: text/csv` or by `/csv`.
+#[tokio::test]
+async fn sobol_indices_come_from_a_saltelli_design_whose_samples_the_csv_lists() {
+    let app = spawn_app().await;
+    let body = json!({"base": base(), "samples": 203, "seed": 3, "indices": "sobol",
+                      "vary": {"impactor.velocity": {"uniform": {"min": 2.0, "max": 4.0}},
+                               "contact.gamma": {"normal": {"mean": 0.6, "sd": 0.05}}}});
+    let answer = answer_of(&app, &body).await;
+    assert_eq!(
+        (answer["samples"].as_u64(), answer["solved"].as_u64()),
+        (Some(200), Some(200))
+    );
+    let outputs = answer["outputs"].as_object().unwrap();
+    let mut each: Vec<&Value> = ["peak_force", "time_of_peak", "impulse", "hic15"]
+        .iter()
+        .map(|name| &outputs[*name])
+        .collect();
+    each.extend(
+        outputs["risk"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| &r["probability"]),
+    );
+    for output in each {
+        // The other statistics are over the rows A and B.
+        assert_eq!(output["count"], 100, "{output}");
+        let sobol = &output["sobol"];
+        assert_eq!(sobol["blocks"], 50, "{output}");
+        let fields: Vec<&String> = sobol["indices"].as_object().unwrap().keys().collect();
+        assert_eq!(fields, ["impactor.velocity", "contact.gamma"]);
+        for index in sobol["indices"].as_object().unwrap().values() {
+            for key in ["first_order", "total"] {
+                let (Some(x), Some([lo, hi])) = (
+                    index[key]["value"].as_f64(),
+                    index[key]["interval_95"]
+                        .as_array()
+                        .map(|v| [v[0].as_f64().unwrap(), v[1].as_f64().unwrap()]),
+                ) else {
+                    // A risk that is 0 at every sample has no variance to share out.
+                    assert!(index[key].is_null(), "{index}");
+                    continue;
+                };
+                assert!(lo < x && x < hi, "{key}: {index}");
+            }
+        }
+    }
+    let peak = &outputs["peak_force"]["sobol"]["indices"];
+    assert!(
+        peak["impactor.velocity"]["first_order"]["value"].as_f64()
+            > peak["contact.gamma"]["total"]["value"].as_f64(),
+        "{peak}"
+    );
+    let csv = app
+        .post_json("/impact/uncertainty/csv", body.to_string())
+        .await;
+    assert_eq!(csv.status(), 200);
+    assert!(csv.headers()["content-type"]
+        .to_str()
+        .unwrap()
+        .starts_with("text/csv"));
+    let table = csv.text().await.unwrap();
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines.len(), 201);
+    assert!(
+        lines[0].starts_with("impactor.velocity,contact.gamma,peak_force,"),
+        "{}",
+        lines[0]
+    );
+    let negotiated = app
+        .post_accepting("/impact/uncertainty", &body.to_string(), "text/csv")
+        .await;
+    assert_eq!(negotiated.text().await.unwrap(), table);
+    // Row 1 of a block is A with B's velocity: A's gamma, B's (row 3) velocity.
+    let cells = |line: &str| -> Vec<String> { line.split(',').map(str::to_owned).collect() };
+    let (a, ab, b) = (cells(lines[1]), cells(lines[2]), cells(lines[4]));
+    assert_eq!((&ab[0], &ab[1]), (&b[0], &a[1]));
+    // Without `indices` there are none.
+    let mut plain = body.clone();
+    plain.as_object_mut().unwrap().remove("indices");
+    let plain = answer_of(&app, &plain).await;
+    assert_eq!(plain["samples"], 203);
+    assert!(plain["outputs"]["peak_force"].get("sobol").is_none());
 }
