@@ -60,7 +60,8 @@ pub async fn uncertainty(
     negotiate::vary_on_accept(response)
 }
 
-/// Histograms of the peak force and the HIC15 of the samples.
+/// Histograms of the peak force and the HIC15 of the samples (and with Sobol' indices, the
+/// indices of HIC15 as bars).
 #[utoipa::path(
     post,
     path = "/impact/uncertainty/svg",
@@ -69,7 +70,7 @@ pub async fn uncertainty(
     request_body(content = UncertaintyRequest, content_type = "application/json",
         description = "A base /impact request, the distributions of the varied fields, the number of samples and the seed."),
     responses(
-        (status = 200, description = "The SVG histograms of peak force and HIC15 over the solved samples.",
+        (status = 200, description = "The SVG histograms of peak force and HIC15 over the solved samples; with `indices: \"sobol\"` also a bar chart of HIC15's first-order and total Sobol' indices for each varied field.",
             body = String, content_type = "image/svg+xml",
             example = json!("<svg width=\"800\" height=\"500\" viewBox=\"0 0 1600 1000\" xmlns=\"http://www.w3.org/2000/svg\">...</svg>")),
         (status = 422, description = "As for POST /impact/uncertainty.",

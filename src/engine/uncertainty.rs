@@ -10,7 +10,7 @@ use crate::contract::study::FigureTable;
 use crate::contract::uncertainty::{UncertaintyRequest, UncertaintyResponse};
 use crate::contract::Problem;
 use crate::contract::Request;
-use crate::plot::{histograms_svg, Histogram};
+use crate::plot::{histograms_svg, Histogram, IndexBars};
 use crate::service::cancel::Cancel;
 use crate::service::uncertainty::{risk_levels, SampleFigures};
 use bytes::Bytes;
@@ -96,6 +96,22 @@ pub async fn answer(
         if encoding != Encoding::Svg {
             return json(&summary.response);
         }
+        // With Sobol' indices, those of HIC15 beside the histograms.
+        let fields: Vec<String> = case.varied.iter().map(|v| v.field.path.clone()).collect();
+        let of = |key: &str| -> Vec<Option<f64>> {
+            let sobol = summary.response.outputs.hic15.sobol.as_ref();
+            fields
+                .iter()
+                .map(|f| sobol.and_then(|s| s.indices.get(f)?[key]["value"].as_f64()))
+                .collect()
+        };
+        let (first_order, total) = (of("first_order"), of("total"));
+        let bars = IndexBars {
+            output: "HIC15",
+            fields: &fields,
+            first_order: &first_order,
+            total: &total,
+        };
         let svg = histograms_svg(
             &format!(
                 "{} samples of {} varied field(s), seed {}",
@@ -115,6 +131,13 @@ pub async fn answer(
                     force: false,
                 },
             ],
+            summary
+                .response
+                .outputs
+                .hic15
+                .sobol
+                .is_some()
+                .then_some(&bars),
         )
         .map_err(|e| {
             tracing::error!(error = %e, "plot failed");

@@ -1,4 +1,5 @@
-//! Histograms of the samples of POST /impact/uncertainty: peak force and HIC15 side by side.
+//! Histograms of the samples of POST /impact/uncertainty: peak force and HIC15 side by side,
+//! and with Sobol' indices a bar chart of them.
 
 use super::scale::{format_significant, tick_label, Scale};
 use super::{colour, displayed, px, PlotError, DRAWING};
@@ -14,6 +15,19 @@ pub struct Histogram<'a> {
     /// Whether the values are forces (the axis in N, kN or MN by magnitude) rather than
     /// dimensionless numbers.
     pub force: bool,
+}
+
+/// The Sobol' indices of one output, a pair of bars a field: first-order and total.
+#[derive(Debug, Clone, Copy)]
+pub struct IndexBars<'a> {
+    /// What the indices are of (`HIC15`).
+    pub output: &'a str,
+    /// The varied fields' paths.
+    pub fields: &'a [String],
+    /// Each field's first-order index (1), if known.
+    pub first_order: &'a [Option<f64>],
+    /// Each field's total index (1), if known.
+    pub total: &'a [Option<f64>],
 }
 
 /// The number of bins for `n` values: Rice's rule, 2 n^(1/3), from 5 to 60.
@@ -38,13 +52,17 @@ pub fn counts(values: &[f64], lo: f64, hi: f64, bins: usize) -> Vec<usize> {
 ///
 /// # Errors
 /// Only if plotters fails to write to its string (a bug).
-pub fn histograms_svg(title: &str, plots: &[Histogram<'_>]) -> Result<String, PlotError> {
+pub fn histograms_svg(
+    title: &str,
+    plots: &[Histogram<'_>],
+    indices: Option<&IndexBars<'_>>,
+) -> Result<String, PlotError> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, DRAWING).into_drawing_area();
         root.fill(&WHITE)?;
         let root = root.titled(title, ("sans-serif", px(20)))?;
-        let panels = root.split_evenly((1, plots.len().max(1)));
+        let panels = root.split_evenly((1, (plots.len() + usize::from(indices.is_some())).max(1)));
         for (i, (plot, area)) in plots.iter().zip(&panels).enumerate() {
             let finite: Vec<f64> = plot
                 .values
@@ -112,9 +130,68 @@ pub fn histograms_svg(title: &str, plots: &[Histogram<'_>]) -> Result<String, Pl
                 },
             ))?;
         }
+        if let (Some(bars), Some(area)) = (indices, panels.get(plots.len())) {
+            index_bars(bars, area)?;
+        }
         root.present()?;
     }
     Ok(displayed(svg))
+}
+
+/// Draws `bars` on `area`: for field k, its first-order index on [k + 0.1, k + 0.5] and its
+/// total index on [k + 0.5, k + 0.9], from 0 (an index below 0 is drawn at 0).
+fn index_bars<DB: DrawingBackend>(
+    bars: &IndexBars<'_>,
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+) -> Result<(), PlotError>
+where
+    DB::ErrorType: 'static,
+{
+    let n = bars.fields.len().max(1) as f64;
+    let mut chart = ChartBuilder::on(area)
+        .caption(
+            format!("Sobol' indices of {}", bars.output),
+            ("sans-serif", px(16)),
+        )
+        .margin(px(12))
+        .x_label_area_size(px(44))
+        .y_label_area_size(px(56))
+        .build_cartesian_2d(0.0..n, 0.0..1.05)?;
+    let label = |v: &f64| {
+        let k = v.floor() as usize;
+        let centred = (v - v.floor() - 0.5).abs() < 1e-9;
+        match bars.fields.get(k) {
+            Some(field) if centred => field.clone(),
+            _ => String::new(),
+        }
+    };
+    chart
+        .configure_mesh()
+        .x_labels(2 * bars.fields.len() + 1)
+        .x_label_formatter(&label)
+        .y_desc("first-order (left), total (right)")
+        .label_style(("sans-serif", px(13)))
+        .axis_desc_style(("sans-serif", px(14)))
+        .axis_style(BLACK.stroke_width(2))
+        .disable_x_mesh()
+        .light_line_style(RGBColor(238, 238, 238))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .draw()?;
+    for (column, (values, from)) in [(bars.first_order, 0.1), (bars.total, 0.5)]
+        .into_iter()
+        .enumerate()
+    {
+        let fill = colour(column);
+        chart.draw_series(values.iter().enumerate().filter_map(|(k, value)| {
+            let height = (*value)?.clamp(0.0, 1.05);
+            let left = k as f64 + from;
+            Some(Rectangle::new(
+                [(left, 0.0), (left + 0.4, height)],
+                fill.filled(),
+            ))
+        }))?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

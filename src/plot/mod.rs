@@ -17,7 +17,7 @@ mod locus;
 mod scale;
 
 pub use csv::{force_history_csv, CSV_HEADER};
-pub use histogram::{histograms_svg, Histogram};
+pub use histogram::{histograms_svg, Histogram, IndexBars};
 pub use history::{force_history_svg, sweep_svg, ForceHistoryPlot, SweepCurve, SweepPlot};
 pub use locus::{locus_svg, LocusBranchPoint, LocusPlot};
 pub use scale::{displayed_unit, format_significant, tick_label, Scale};

@@ -249,7 +249,36 @@ async fn the_svg_answer_holds_both_histograms() {
         assert!(text.contains("peak force (50 samples)"), "peak force title");
         assert!(text.contains("HIC15 (50 samples)"), "HIC15 title");
         assert!(text.matches("<rect").count() >= 10, "bars");
+        assert!(
+            !text.contains("indices of HIC15"),
+            "no Sobol' indices asked for"
+        );
     }
+    // With Sobol' indices a third panel: the first-order and total index of the one field.
+    let mut sobol = body.clone();
+    sobol["indices"] = json!("sobol");
+    sobol["samples"] = json!(60);
+    let plain = app
+        .post_json("/impact/uncertainty/svg", body.to_string())
+        .await
+        .text()
+        .await
+        .unwrap();
+    let text = app
+        .post_json("/impact/uncertainty/svg", sobol.to_string())
+        .await
+        .text()
+        .await
+        .unwrap();
+    assert!(!plain.contains("indices of HIC15"));
+    // The third panel is drawn last, its caption first: its bars follow the caption.
+    let panel = &text[text.find("indices of HIC15").expect("the indices' caption")..];
+    assert!(panel.contains("impactor.velocity"), "the field's label");
+    assert_eq!(
+        panel.matches("<rect").count(),
+        2,
+        "a first-order and a total bar"
+    );
 }
 
 /// `indices: "sobol"`: the budget of 203 evaluations holds 50 blocks of 4 (two varied fields);
