@@ -220,18 +220,25 @@ pub struct FittedParameter {
     /// delta method; null where the covariance is singular in this parameter.
     #[schema(example = 1.2e7)]
     pub standard_error: Option<f64>,
-    /// The 95 % interval `[low, high]` (the field's unit). Where `identifiable`: the
-    /// profile-likelihood interval (the field held at each end, the other fitted fields
-    /// re-fitted, the cost risen by t^2 s^2 / 2). Otherwise the covariance interval, from
-    /// (J^T J)^-1 s^2 in the reparametrized space (ln; logit for gamma and radius / R_min)
-    /// and mapped back, not to be trusted; null where the covariance is singular.
+    /// The 95 % interval `[low, high]` (the field's unit), which holds `value`. Where
+    /// `identifiable`: the profile-likelihood interval (the field held at each end, the other
+    /// fitted fields re-fitted, the cost risen by t^2 s^2 / 2), or the covariance interval
+    /// where that is narrower than a factor 1 + 1e-6 (the cost is quadratic over it).
+    /// Otherwise the covariance interval, from (J^T J)^-1 s^2 in the reparametrized space (ln;
+    /// logit for gamma and radius / R_min) and mapped back, not to be trusted; null where the
+    /// covariance is singular or that interval spans more than a factor 1000 either way.
     #[schema(example = json!([4.98e9, 5.02e9]))]
     pub interval_95: Option<[f64; 2]>,
     /// Whether the data determine it (no unit): false where the covariance is singular in it,
     /// where the covariance interval spans more than a factor 10 either way in the
-    /// reparametrized space, or where the profile's ends are not found within that range.
+    /// reparametrized space, or where the profile's ends are not found within that range;
+    /// `reason` says which.
     #[schema(example = true)]
     pub identifiable: bool,
+    /// Why `identifiable` is false, in words (no unit): the test that failed and, for fields
+    /// the data fix only in combination, which fields to hold fixed. Null when it is true.
+    #[schema(example = json!(null))]
+    pub reason: Option<String>,
 }
 
 /// The answer of POST /fit.

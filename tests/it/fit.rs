@@ -111,6 +111,27 @@ fn fit(request: &Value) -> Value {
     serde_json::from_slice(&answer).unwrap()
 }
 
+/// What every answer's parameters promise: `reason` is null exactly where `identifiable` is
+/// true; an interval holds its estimate and spans at most a factor 1000 either way (in the
+/// fit's scale), else it is null and `reason` says so.
+fn assert_parameters_read_as_promised(answer: &Value) {
+    for p in answer["parameters"].as_array().unwrap() {
+        assert_eq!(p["identifiable"] == true, p["reason"].is_null(), "{p}");
+        if let Some(interval) = p["interval_95"].as_array() {
+            let value = p["value"].as_f64().unwrap();
+            let (low, high) = (interval[0].as_f64().unwrap(), interval[1].as_f64().unwrap());
+            assert!(low <= value && value <= high, "{p}");
+            // No interval of a field on a log scale spans more than a factor 1000 either way.
+            if p["name"] != "gamma" && p["name"] != "radius" {
+                assert!(high / low <= 1e6 * (1.0 + 1e-9), "{p}");
+            }
+        } else if p["standard_error"].is_number() {
+            let reason = p["reason"].as_str().unwrap_or_default();
+            assert!(reason.contains("factor 1000"), "{p}");
+        }
+    }
+}
+
 /// Scenarios the solver answers, and their pulses.
 fn scenarios(count: usize, seed: u64) -> Vec<(Value, Vec<f64>, Vec<f64>, f64)> {
     let mut rng = Rng::new(seed);
@@ -131,6 +152,7 @@ fn noise_free_pulses_are_reproduced_and_identifiable_parameters_recovered() {
         // A precise measurement (sigma 1e-4 of the peak) for the identifiability verdicts.
         let answer = fit(&fit_request(&scenario, &time, &force, 1e-4 * peak));
         assert_eq!(answer["converged"], true, "scenario {k}: {answer:#}");
+        assert_parameters_read_as_promised(&answer);
         let fitted = answer["fitted"]["history"]["force"].as_array().unwrap();
         for (i, (f, y)) in fitted.iter().zip(&force).enumerate() {
             let f = f.as_f64().unwrap();
@@ -184,6 +206,7 @@ fn the_95_percent_intervals_cover_the_truth_under_one_percent_noise() {
         let sigma = 0.01 * peak;
         let noisy: Vec<f64> = force.iter().map(|f| f + sigma * normal(&mut rng)).collect();
         let answer = fit(&fit_request(&scenario, &time, &noisy, sigma));
+        assert_parameters_read_as_promised(&answer);
         for p in answer["parameters"].as_array().unwrap() {
             if p["identifiable"] != true {
                 continue;
@@ -209,6 +232,42 @@ fn the_95_percent_intervals_cover_the_truth_under_one_percent_noise() {
         covered as f64 >= 0.85 * pairs as f64,
         "{covered} of {pairs} intervals cover the truth"
     );
+}
+
+/// A user's first test: the README scenario's own noise-free pulse (100 samples of its
+/// history), no `sigma`, `e0` and `gamma` fitted from e0 = 3e9 and gamma 0.4, and again
+/// from the truth. The residuals are at rounding level; both parameters are found, the data
+/// fix them (`identifiable`), and each interval holds its estimate.
+#[test]
+fn a_noise_free_pulse_without_sigma_fixes_its_parameters() {
+    let mut scenario = crate::common::cases()[0]["request"].clone();
+    scenario["output"] = json!({"samples": 100});
+    let answer: Value = serde_json::from_slice(
+        &head_impact::service::impact::solve_body(scenario.to_string().as_bytes(), contract())
+            .unwrap(),
+    )
+    .unwrap();
+    let truth = scenario["contact"].clone();
+    scenario.as_object_mut().unwrap().remove("output");
+    for (e0, gamma) in [(3e9, 0.4), (truth["e0"].as_f64().unwrap(), 0.6)] {
+        let mut request = scenario.clone();
+        request["contact"]["e0"] = json!(e0);
+        request["contact"]["gamma"] = json!(gamma);
+        request["fit"] = json!(["e0", "gamma"]);
+        request["measured"] =
+            json!({"time": answer["history"]["time"], "force": answer["history"]["force"]});
+        let fitted = fit(&request);
+        assert_parameters_read_as_promised(&fitted);
+        for p in fitted["parameters"].as_array().unwrap() {
+            let name = p["name"].as_str().unwrap();
+            let (value, want) = (p["value"].as_f64().unwrap(), truth[name].as_f64().unwrap());
+            assert!(
+                ((value - want) / want).abs() < 1e-9,
+                "from {e0}, {gamma}: {p}"
+            );
+            assert_eq!(p["identifiable"], true, "from {e0}, {gamma}: {p}");
+        }
+    }
 }
 
 #[test]

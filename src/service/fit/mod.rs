@@ -51,8 +51,11 @@
 //! unit length) has no singular value below 1e-9 of the largest with a component of that
 //! parameter above 0.1, the covariance interval's half-width in u is below ln 10 (within a
 //! factor 10 either way), and the profile's ends are found, each within ln 10 in u, before the
-//! evaluations run out. Otherwise the covariance interval is given, and `identifiable` is
-//! false.
+//! evaluations run out. A half-width below 1e-6 in u is the interval itself: the cost is
+//! quadratic over it, and its rise there is at rounding level for noise-free data fitted
+//! without sigma. Otherwise the covariance interval is given (none beyond 3 ln 10, a factor
+//! 1000), `identifiable` is false and `reason` names the test that failed. Every interval
+//! holds its estimate.
 
 mod levenberg_marquardt;
 mod map;

@@ -7,6 +7,43 @@ use super::search::{Evaluation, Search, MAX_EVALUATIONS};
 use crate::contract::fit::FitField;
 use nalgebra::DMatrix;
 
+/// Why a profile interval was not found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum ProfileFailure {
+    /// The fit's evaluations or its time ran out first.
+    OutOfBudget,
+    /// A re-fit of the other fields did not converge (or had no valid start).
+    RefitFailed,
+    /// A re-fit found a lower cost than the fit's.
+    LowerCost,
+    /// The cost had not risen enough within ln 10 in u, or within the points tried.
+    Unbounded,
+}
+
+impl ProfileFailure {
+    /// The failure in words, for the answer.
+    pub(super) fn words(self) -> &'static str {
+        match self {
+            ProfileFailure::OutOfBudget => {
+                "its profile-likelihood interval was not completed within the fit's evaluations \
+                 or time"
+            }
+            ProfileFailure::RefitFailed => {
+                "a re-fit of the other fields with it held did not converge, so its \
+                 profile-likelihood interval is not known"
+            }
+            ProfileFailure::LowerCost => {
+                "a re-fit with it held found a lower cost than the fit: the fit's end point is \
+                 not the minimum"
+            }
+            ProfileFailure::Unbounded => {
+                "its profile likelihood does not reach the 95 % level within a factor 10 either \
+                 way: the data bound it only loosely"
+            }
+        }
+    }
+}
+
 /// Evaluations one re-fit of a profile may take: the other fields from a nearby start.
 pub(super) const PROFILE_EVALUATIONS: usize = 30;
 
@@ -22,8 +59,12 @@ const PROFILE_TOLERANCE: f64 = 0.01;
 /// (from the linearized profile path, C's column i, then from the previous point's end); d is
 /// found by the secant rule on the root of the cost's rise, which is linear in d where the
 /// cost is quadratic, from the covariance interval's `reach` until the rise is `rise`
-/// (t^2 s^2 / 2). `None` where a re-fit fails, finds a lower cost than the fit (the fit is not
-/// the minimum), or the end lies beyond ln 10 in u (the data do not bound the field).
+/// (t^2 s^2 / 2).
+///
+/// # Errors
+/// Why no end was found: a re-fit failed or ran out of evaluations or time, one found a lower
+/// cost than the fit (the fit is not the minimum), or the end lies beyond ln 10 in u (the data
+/// do not bound the field).
 pub(super) fn profile_interval(
     problem: &Search<'_>,
     at: &Evaluation,
@@ -31,7 +72,7 @@ pub(super) fn profile_interval(
     reach: f64,
     c: &DMatrix<f64>,
     rise: f64,
-) -> Option<[f64; 2]> {
+) -> Result<[f64; 2], ProfileFailure> {
     let fit = &problem.map.fit;
     let r_max = problem.map.r_max;
     let held = fit[i];
@@ -39,14 +80,14 @@ pub(super) fn profile_interval(
     let u_held = to_u(held, at.values.get(held), r_max);
     // The cost's rise with field i held at offset `d`, the re-fit started from `start`, and
     // the re-fit's end.
-    let profile_at = |d: f64, start: &Values| -> Option<(f64, Values)> {
+    let profile_at = |d: f64, start: &Values| -> Result<(f64, Values), ProfileFailure> {
         let mut fixed = *start;
         fixed.set(held, from_u(held, u_held + d, r_max));
         // Every profile of one fit draws on the fit's own counter, up to twice its budget.
         let left = (2 * MAX_EVALUATIONS).saturating_sub(problem.evaluations.get());
         // Past the fit's deadline, no more re-fits: the covariance interval is the answer.
         if left == 0 || problem.out_of_time() {
-            return None;
+            return Err(ProfileFailure::OutOfBudget);
         }
         let profile = Search {
             case: problem.case,
@@ -69,7 +110,7 @@ pub(super) fn profile_interval(
         if others.is_empty() {
             let rise = profile.evaluate(fixed).map(|e| (e.cost - at.cost, fixed));
             spent();
-            return rise;
+            return rise.ok_or(ProfileFailure::RefitFailed);
         }
         // A start outside the contract's domain (e0 > e_inf on the path): the fit's own.
         let mut fallback = at.values;
@@ -77,13 +118,15 @@ pub(super) fn profile_interval(
         let z = [fixed, fallback]
             .into_iter()
             .map(|v| profile.map.coordinates(&v))
-            .find(|z| z.iter().all(|x| x.is_finite()))?;
+            .find(|z| z.iter().all(|x| x.is_finite()))
+            .ok_or(ProfileFailure::RefitFailed)?;
         let refined = refine(&profile, z);
         spent();
-        let refined = refined?;
+        let refined = refined.ok_or(ProfileFailure::RefitFailed)?;
         refined
             .converged
             .then_some((refined.evaluation.cost - at.cost, refined.evaluation.values))
+            .ok_or(ProfileFailure::RefitFailed)
     };
     let target = rise.sqrt();
     let mut ends = [0.0; 2];
@@ -104,7 +147,7 @@ pub(super) fn profile_interval(
         for _ in 0..PROFILE_POINTS {
             let (r, end_values) = profile_at(sign * d, &start)?;
             if r < 0.0 {
-                return None;
+                return Err(ProfileFailure::LowerCost);
             }
             let g = r.sqrt() - target;
             if g.abs() <= PROFILE_TOLERANCE * target {
@@ -119,11 +162,11 @@ pub(super) fn profile_interval(
                 2.0 * d
             };
             if d > std::f64::consts::LN_10 {
-                return None;
+                return Err(ProfileFailure::Unbounded);
             }
             start = end_values;
         }
-        *end = sign * found?;
+        *end = sign * found.ok_or(ProfileFailure::Unbounded)?;
     }
-    Some(ends)
+    Ok(ends)
 }

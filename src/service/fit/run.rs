@@ -142,6 +142,7 @@ fn answer(
             standard_error: uncertainty.standard_error[i],
             interval_95: uncertainty.interval[i],
             identifiable: uncertainty.identifiable[i],
+            reason: uncertainty.reason[i].clone(),
         })
         .collect();
     Ok(FitResponse {

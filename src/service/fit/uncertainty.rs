@@ -7,11 +7,23 @@ use super::search::{Evaluation, Search};
 use crate::contract::fit::FitField;
 use crate::math::students_t_quantile;
 use nalgebra::DMatrix;
+use std::f64::consts::LN_10;
+
+/// Where the covariance interval's half-width in u is below this, it is the interval: the
+/// cost is quadratic over it to rounding level, and a profile cannot resolve a rise of the
+/// cost that small (noise-free data fitted without sigma have residuals at rounding level).
+const QUADRATIC_HALF_WIDTH: f64 = 1e-6;
+
+/// Beyond this half-width in u (a factor 1000 either way) no interval is given: it would span
+/// many decades and mean nothing.
+const UNBOUNDED_HALF_WIDTH: f64 = 3.0 * LN_10;
 
 pub(super) struct Uncertainty {
     pub(super) standard_error: Vec<Option<f64>>,
     pub(super) interval: Vec<Option<[f64; 2]>>,
     pub(super) identifiable: Vec<bool>,
+    /// Why each parameter that is not identifiable is not, in words.
+    pub(super) reason: Vec<Option<String>>,
     pub(super) correlation: Vec<Vec<Option<f64>>>,
 }
 
@@ -48,18 +60,21 @@ pub(super) fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty 
     });
     let svd = scaled.svd(true, true);
     let mut rank_deficient = vec![false; p];
+    // The fields of each near-null direction: only a combination of them is fixed.
+    let mut together: Vec<Vec<usize>> = Vec::new();
     if let Some(vt) = &svd.v_t {
         let largest = svd.singular_values.max();
         for (k, &sigma) in svd.singular_values.iter().enumerate() {
             if sigma.is_nan() || sigma <= 1e-9 * largest {
-                for (j, flag) in rank_deficient.iter_mut().enumerate() {
-                    if vt[(k, j)].abs() > 0.1 {
-                        *flag = true;
-                    }
+                let group: Vec<usize> = (0..p).filter(|&j| vt[(k, j)].abs() > 0.1).collect();
+                for &j in &group {
+                    rank_deficient[j] = true;
                 }
+                together.push(group);
             }
         }
     }
+    let name = |j: usize| fit[j].name();
     // C_u = (J_u^T J_u)^-1 s^2 by the pseudo-inverse of the scaled SVD.
     let covariance = svd.pseudo_inverse(1e-12).ok().map(|pinv| {
         let scaled_cov = &pinv * pinv.transpose();
@@ -76,29 +91,82 @@ pub(super) fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty 
         standard_error: vec![None; p],
         interval: vec![None; p],
         identifiable: vec![false; p],
+        reason: vec![None; p],
         correlation: vec![vec![None; p]; p],
     };
     let Some(c) = covariance else {
+        out.reason = vec![Some("the covariance of the fit cannot be computed".to_owned()); p];
         return out;
     };
     for (i, &f) in fit.iter().enumerate() {
-        let singular = rank_deficient[i] || singular_of[i];
         let se_u = c[(i, i)].sqrt();
-        if singular || !se_u.is_finite() {
+        if singular_of[i] {
+            out.reason[i] = Some(
+                "the fitted pulse does not change with it at the fitted value (its column of \
+                 the Jacobian is zero)"
+                    .to_owned(),
+            );
             continue;
         }
-        let u = to_u(f, value(f), r_max);
+        if rank_deficient[i] {
+            let mut others: Vec<&str> = together
+                .iter()
+                .filter(|group| group.contains(&i))
+                .flatten()
+                .filter(|&&j| j != i)
+                .map(|&j| name(j))
+                .collect();
+            others.sort_unstable();
+            others.dedup();
+            out.reason[i] = Some(if others.is_empty() {
+                "the data cannot fix it: the fitted pulse barely changes with it; hold it fixed"
+                    .to_owned()
+            } else {
+                format!(
+                    "the data cannot fix it apart from {}: only a combination of them is \
+                     determined; hold all but one of {}, {} fixed",
+                    others.join(", "),
+                    name(i),
+                    others.join(", ")
+                )
+            });
+            continue;
+        }
+        if !se_u.is_finite() {
+            out.reason[i] = Some("its variance is not finite".to_owned());
+            continue;
+        }
+        let v = value(f);
+        let u = to_u(f, v, r_max);
         out.standard_error[i] = Some(slope(f).abs() * se_u);
-        let (low, high) = (back(f, u - t * se_u), back(f, u + t * se_u));
-        if low.is_finite() && high.is_finite() {
-            out.interval[i] = Some([low.min(high), low.max(high)]);
-            let profile = (t * se_u < std::f64::consts::LN_10)
-                .then(|| profile_interval(problem, at, i, t * se_u, &c, 0.5 * t * t * s2))
-                .flatten();
-            if let Some([below, above]) = profile {
-                let (low, high) = (back(f, u + below), back(f, u + above));
-                out.interval[i] = Some([low.min(high), low.max(high)]);
-                out.identifiable[i] = true;
+        let half = t * se_u;
+        // Each interval holds the estimate, whatever the rounding of the map and back.
+        let around = |low: f64, high: f64| [low.min(high).min(v), low.max(high).max(v)];
+        let (low, high) = (back(f, u - half), back(f, u + half));
+        if half > UNBOUNDED_HALF_WIDTH || !low.is_finite() || !high.is_finite() {
+            out.reason[i] = Some(
+                "its 95 % covariance interval spans more than a factor 1000 either way: the \
+                 data do not bound it, and no interval is given"
+                    .to_owned(),
+            );
+        } else if half >= LN_10 {
+            out.interval[i] = Some(around(low, high));
+            out.reason[i] = Some(
+                "its 95 % covariance interval spans more than a factor 10 either way: the data \
+                 bound it only loosely"
+                    .to_owned(),
+            );
+        } else if half < QUADRATIC_HALF_WIDTH {
+            out.interval[i] = Some(around(low, high));
+            out.identifiable[i] = true;
+        } else {
+            out.interval[i] = Some(around(low, high));
+            match profile_interval(problem, at, i, half, &c, 0.5 * t * t * s2) {
+                Ok([below, above]) => {
+                    out.interval[i] = Some(around(back(f, u + below), back(f, u + above)));
+                    out.identifiable[i] = true;
+                }
+                Err(failure) => out.reason[i] = Some(failure.words().to_owned()),
             }
         }
         for j in 0..p {
