@@ -258,18 +258,14 @@ async fn the_svg_answer_holds_both_histograms() {
     let mut sobol = body.clone();
     sobol["indices"] = json!("sobol");
     sobol["samples"] = json!(60);
-    let plain = app
-        .post_json("/impact/uncertainty/svg", body.to_string())
-        .await
-        .text()
-        .await
-        .unwrap();
-    let text = app
-        .post_json("/impact/uncertainty/svg", sobol.to_string())
-        .await
-        .text()
-        .await
-        .unwrap();
+    let app = &app;
+    let svg_of = |body: Value| async move {
+        let response = app
+            .post_json("/impact/uncertainty/svg", body.to_string())
+            .await;
+        response.text().await.unwrap()
+    };
+    let (plain, text) = (svg_of(body).await, svg_of(sobol).await);
     assert!(!plain.contains("indices of HIC15"));
     // The third panel is drawn last, its caption first: its bars follow the caption.
     let panel = &text[text.find("indices of HIC15").expect("the indices' caption")..];
