@@ -270,6 +270,72 @@ fn a_noise_free_pulse_without_sigma_fixes_its_parameters() {
     }
 }
 
+/// The coverage promise at its full size (issue 33): 300 random scenarios at 1 % noise, the
+/// four contact-law fields fitted, with `sigma` given and with it estimated from the residuals;
+/// the share of identifiable (scenario, parameter) pairs whose interval holds the truth must
+/// lie inside the 99 % binomial band of 95 %. It fails: on its default seeds 290 of 322
+/// intervals hold the truth with `sigma` (90.1 %, band 295 to 315), and 206 of 222 without it
+/// (92.8 %, inside its band 202 to 218, but fewer than 300 pairs). So it is ignored, and not in
+/// `.ci/run`, until the intervals are calibrated. Minutes long:
+/// `cargo test --release --test it -- --ignored --nocapture the_95_percent_intervals_hold`;
+/// `COVERAGE_SEEDS=scenarios,noise` (hex or decimal) draws another set.
+#[test]
+#[ignore = "the intervals under-cover (90.1 % with sigma): issue 33 item 1 is open"]
+fn the_95_percent_intervals_hold_the_truth_at_their_nominal_rate() {
+    use statrs::distribution::{Binomial, DiscreteCDF};
+    let parse = |s: &str| {
+        s.strip_prefix("0x")
+            .map_or_else(|| s.parse().ok(), |h| u64::from_str_radix(h, 16).ok())
+            .expect("a seed")
+    };
+    let (scenario_seed, noise_seed) =
+        std::env::var("COVERAGE_SEEDS").map_or((0x5eed_c0de, 0x0b01_5e), |v| {
+            let (a, b) = v.split_once(',').expect("COVERAGE_SEEDS=a,b");
+            (parse(a), parse(b))
+        });
+    let pulses = scenarios(300, scenario_seed);
+    let mut failures = Vec::new();
+    for with_sigma in [true, false] {
+        let mut rng = Rng::new(noise_seed);
+        let (mut pairs, mut covered) = (0u64, 0u64);
+        for (scenario, time, force, peak) in &pulses {
+            let sigma = 0.01 * peak;
+            let noisy: Vec<f64> = force.iter().map(|f| f + sigma * normal(&mut rng)).collect();
+            let mut request = fit_request(scenario, time, &noisy, sigma);
+            if !with_sigma {
+                request["measured"].as_object_mut().unwrap().remove("sigma");
+            }
+            let answer = fit(&request);
+            assert_parameters_read_as_promised(&answer);
+            for p in answer["parameters"].as_array().unwrap() {
+                if p["identifiable"] != true {
+                    continue;
+                }
+                let truth = scenario["contact"][p["name"].as_str().unwrap()]
+                    .as_f64()
+                    .unwrap();
+                let interval = &p["interval_95"];
+                let (low, high) = (interval[0].as_f64().unwrap(), interval[1].as_f64().unwrap());
+                pairs += 1;
+                covered += u64::from(low <= truth && truth <= high);
+            }
+        }
+        let band = Binomial::new(0.95, pairs).unwrap();
+        let (low, high) = (band.inverse_cdf(0.005), band.inverse_cdf(0.995));
+        eprintln!(
+            "seeds {scenario_seed:#x},{noise_seed:#x}, sigma given {with_sigma}: {covered} of \
+             {pairs} identifiable intervals hold the truth (band {low} to {high})"
+        );
+        if pairs < 300 || covered < low || covered > high {
+            failures.push(format!(
+                "sigma given {with_sigma}: {covered} of {pairs} (at least 300 pairs, inside \
+                 {low} to {high})"
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:?}");
+}
+
 #[test]
 fn an_omitted_start_is_found_from_the_grid() {
     let (scenario, time, force, peak) = scenarios(1, 77).remove(0);
