@@ -289,7 +289,7 @@ fn the_95_percent_intervals_hold_the_truth_at_their_nominal_rate() {
             .expect("a seed")
     };
     let (scenario_seed, noise_seed) =
-        std::env::var("COVERAGE_SEEDS").map_or((0x5eed_c0de, 0x0b01_5e), |v| {
+        std::env::var("COVERAGE_SEEDS").map_or((0x5eed_c0de, 0x000b_015e), |v| {
             let (a, b) = v.split_once(',').expect("COVERAGE_SEEDS=a,b");
             (parse(a), parse(b))
         });
