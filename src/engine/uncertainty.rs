@@ -55,7 +55,7 @@ pub async fn answer(
     let mut tier = TierOfAll::default();
     // The CSV answer is the table of the samples, a line each, written as its answer arrives.
     let paths: Vec<String> = case.varied.iter().map(|v| v.field.path.clone()).collect();
-    let table = FigureTable::new(paths);
+    let table = FigureTable::new(paths.clone());
     let mut lines: Vec<Vec<u8>> = Vec::new();
     if encoding == Encoding::Csv {
         lines.resize(count, Vec::new());
@@ -97,10 +97,9 @@ pub async fn answer(
             return json(&summary.response);
         }
         // With Sobol' indices, those of HIC15 beside the histograms.
-        let fields: Vec<String> = case.varied.iter().map(|v| v.field.path.clone()).collect();
         let of = |key: &str| -> Vec<Option<f64>> {
             let sobol = summary.response.outputs.hic15.sobol.as_ref();
-            fields
+            paths
                 .iter()
                 .map(|f| sobol.and_then(|s| s.indices.get(f)?[key]["value"].as_f64()))
                 .collect()
@@ -108,7 +107,7 @@ pub async fn answer(
         let (first_order, total) = (of("first_order"), of("total"));
         let bars = IndexBars {
             output: "HIC15",
-            fields: &fields,
+            fields: &paths,
             first_order: &first_order,
             total: &total,
         };
