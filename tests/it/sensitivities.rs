@@ -92,18 +92,9 @@ fn check(request: &Value, context: &str) -> usize {
                 continue;
             };
             if entry.is_null() {
-                // No derivative: only at a bound of the field, or for one body's field when
-                // the two bodies have equal damping rates (the reduced transform).
-                let derived = &answer["derived"];
-                let equal = !rigid
-                    && derived["head"]["wave_damping_rate"]
-                        == derived["impactor"]["wave_damping_rate"];
+                // No derivative only at a bound of the field (gamma = 1, the spring).
                 assert!(
-                    field == "contact.gamma"
-                        || field == "contact.e0"
-                        || field == "contact.e_inf"
-                        || (equal
-                            && (field.starts_with("head.") || field.starts_with("impactor."))),
+                    field == "contact.gamma" || field == "contact.e0" || field == "contact.e_inf",
                     "{context}: {name}/{field} is null"
                 );
                 continue;
@@ -158,7 +149,13 @@ fn random_scenarios_agree_with_central_differences() {
         let head_velocity = uniform(&mut rng, -1.0, 1.0);
         let head = shell(&mut rng, head_velocity);
         let impactor_velocity = uniform(&mut rng, 2.0, 8.0);
-        let impactor = shell(&mut rng, impactor_velocity);
+        let mut impactor = shell(&mut rng, impactor_velocity);
+        // Every fourth scenario: two equal shells (the reduced transform, where one body's
+        // field moves the two damping rates apart).
+        if scenarios % 4 == 0 {
+            impactor = head.clone();
+            impactor["velocity"] = json!(impactor_velocity);
+        }
         let e_inf = 10f64.powf(uniform(&mut rng, 9.0, 10.0));
         let request = json!({"head": head, "impactor": impactor, "contact": {
             "radius": uniform(&mut rng, 0.005, 0.02), "e0": e_inf * uniform(&mut rng, 0.2, 0.95),

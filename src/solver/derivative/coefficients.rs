@@ -10,6 +10,23 @@
 //!
 //! (for equal bodies the reduced forms P = q (q + b1), L = w1 + w2, M = V2 - V1). A zero of D
 //! moves by dq = -D_theta / D_q.
+//!
+//! # Equal bodies
+//!
+//! The reduced form divides out the factor q + b that D and M share at b1 = b2 = b. A change
+//! that keeps b1 = b2 moves b (B1's slot); the antisymmetric change b1 = b + alpha,
+//! b2 = b - alpha (B2's slot, with alpha = 0) does not keep the factor:
+//!
+//! ```text
+//! D / (q + b) = q (q + b) rho + w1 + w2 + alpha (w2 - w1) / (q + b) + O(alpha^2)
+//! M / (q + b) = V2 - V1 + alpha (V1 + V2) / (q + b)
+//! dF_hat/dalpha = [(V1 + V2) D~ - (V2 - V1)(w2 - w1)] / ((q + b) D~^2),   D~ = q (q + b) rho + w1 + w2
+//! ```
+//!
+//! Its pole q = -b lies on the cut, but D~(-b) = w1 + w2 on both lips, so the jump across
+//! the cut stays finite there: the cut integral is an ordinary one (the rule's nodes, the
+//! density in dual arithmetic), and the two lips' indentations around the pole add its full
+//! residue, g0 e^{-b tau} with g0 = 2 (V1 w2 + V2 w1) / (w1 + w2)^2.
 
 use super::dual::{Dual, A_SCALED, B1, B2, GAMMA, THETA, V1, V2, W1, W2, XI, ZERO};
 use crate::solver::quadrature::{window_pole_sums, Window};
@@ -81,12 +98,20 @@ impl Coefficients {
     fn forms(&self, q: Dual) -> Forms {
         if self.reduced {
             let b = self.b1;
+            // alpha, the antisymmetric change b1 = b + alpha, b2 = b - alpha, in B2's slot
+            // (value 0): D / (q + b) and M / (q + b) to first order in it.
+            let alpha = Dual {
+                v: ZERO,
+                d: self.b2.d,
+            };
+            let pole = Dual::real(1.0) / (q + b);
+            let lean = alpha * (self.w2 - self.w1) * pole;
             Forms {
                 p: q * (q + b),
                 dp: q * 2.0 + b,
-                l: self.w1 + self.w2,
-                dl: Dual::real(0.0),
-                m: self.v2 - self.v1,
+                l: self.w1 + self.w2 + lean,
+                dl: -(lean * pole),
+                m: self.v2 - self.v1 + alpha * (self.v1 + self.v2) * pole,
             }
         } else {
             let (b1, b2) = (self.b1, self.b2);
@@ -100,6 +125,13 @@ impl Coefficients {
                 m: (self.v2 - self.v1) * q + self.v2 * b1 - self.v1 * b2,
             }
         }
+    }
+
+    /// The residue of dF_hat/dalpha at its pole q = -b on the cut (equal bodies): the pole
+    /// term g0 e^{-b tau} that the rule's cut integral leaves out (module notes).
+    pub(super) fn antisymmetric_residue(&self) -> f64 {
+        let (w1, w2, v1, v2) = (self.w1.v.re, self.w2.v.re, self.v1.v.re, self.v2.v.re);
+        2.0 * (v1 * w2 + v2 * w1) / ((w1 + w2) * (w1 + w2))
     }
 
     /// q^gamma on the principal sheet.

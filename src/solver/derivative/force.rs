@@ -33,7 +33,6 @@ pub struct ForceDerivatives<'a> {
     pub(super) poles: Vec<PoleDerivative>,
     /// dc_j / dtheta for the cut rule's coefficients.
     pub(super) cut: Vec<[f64; THETA]>,
-    pub(super) reduced: bool,
     /// Tangents of every parameter, in [`Parameter::ALL`]'s order; `None` where the force has no
     /// derivative.
     tangents: Vec<Option<Tangent>>,
@@ -76,7 +75,21 @@ impl Solution {
                     dresidue,
                 }
             })
-            .collect();
+            .collect::<Vec<_>>();
+        let mut poles = poles;
+        if reduced && self.transform.b1 > 0.0 {
+            // The pole q = -b of the antisymmetric derivative, on the cut (`coefficients`;
+            // rigid bodies, b = 0, have no such change).
+            let mut dresidue = [ZERO; THETA];
+            dresidue[B2] = Complex64::new(coefficients.antisymmetric_residue(), 0.0);
+            poles.push(PoleDerivative {
+                q: Complex64::new(-self.transform.b1, 0.0),
+                residue: ZERO,
+                weight: 1.0,
+                dq: [ZERO; THETA],
+                dresidue,
+            });
+        }
         let mut cut: Vec<[f64; THETA]> = self
             .cut
             .s
@@ -106,22 +119,26 @@ impl Solution {
             .map(|&p| {
                 scenario.get(p)?;
                 let (theta, omega, e0) = theta_of(scenario, Some(p));
-                let tangent = Tangent {
+                let mut tangent = Tangent {
                     theta: theta.map(|r| r.d),
                     omega: omega.d,
                     e0: e0.d,
                 };
+                if reduced {
+                    // (db1, db2) = the common change (B1) plus the antisymmetric one (B2).
+                    let (d1, d2) = (tangent.theta[B1], tangent.theta[B2]);
+                    tangent.theta[B1] = 0.5 * (d1 + d2);
+                    tangent.theta[B2] = 0.5 * (d1 - d2);
+                }
                 let bound = (tangent.theta[GAMMA] != 0.0 && theta[GAMMA].v == 1.0)
                     || (tangent.theta[XI] != 0.0 && spring);
-                let split = reduced && tangent.theta[B1] != tangent.theta[B2];
-                (!bound && !split && tangent.theta.iter().all(|v| v.is_finite())).then_some(tangent)
+                (!bound && tangent.theta.iter().all(|v| v.is_finite())).then_some(tangent)
             })
             .collect();
         ForceDerivatives {
             solution: self,
             poles,
             cut,
-            reduced,
             tangents,
         }
     }
@@ -162,9 +179,6 @@ impl ForceDerivatives<'_> {
             for (o, d) in out.iter_mut().zip(dc) {
                 *o += d * e;
             }
-        }
-        if self.reduced {
-            out[B2] = 0.0;
         }
         out
     }
@@ -247,12 +261,8 @@ impl ForceDerivatives<'_> {
         let tangents: Vec<Option<Tangent>> = parameters.iter().map(|&p| self.tangent(p)).collect();
         let live: Vec<Tangent> = tangents.iter().flatten().copied().collect();
         let p = live.len();
-        let project = |d: &[f64; THETA], t: &Tangent| -> f64 {
-            (0..THETA)
-                .filter(|&k| !(self.reduced && k == B2))
-                .map(|k| d[k] * t.theta[k])
-                .sum()
-        };
+        let project =
+            |d: &[f64; THETA], t: &Tangent| -> f64 { (0..THETA).map(|k| d[k] * t.theta[k]).sum() };
         // Per parameter, its weight on each cut node: contiguous, so that the sums over the
         // nodes are dot products with one buffer of decays, which vectorise.
         let cut_columns: Vec<Vec<f64>> = live
@@ -265,12 +275,7 @@ impl ForceDerivatives<'_> {
             .map(|pole| {
                 let along = |d: &[Complex64; THETA]| -> Vec<Complex64> {
                     live.iter()
-                        .map(|t| {
-                            (0..THETA)
-                                .filter(|&k| !(self.reduced && k == B2))
-                                .map(|k| d[k] * t.theta[k])
-                                .sum()
-                        })
+                        .map(|t| (0..THETA).map(|k| d[k] * t.theta[k]).sum())
                         .collect()
                 };
                 (along(&pole.dresidue), along(&pole.dq))
@@ -524,6 +529,34 @@ mod tests {
         check_summary(&scenario([0.012, 5e9, 6e9, 0.6, 1e-6], 0.08));
         check_summary(&scenario([0.01, 1e9, 6e9, 0.35, 3e-6], 0.08));
         check_summary(&scenario([0.012, 5e9, 6e9, 1.0, 1e-6], 0.08));
+    }
+
+    /// Equal shells (the reduced transform): every field, including the radius, density,
+    /// Young's modulus, thickness and Poisson's ratio of one body alone, which move the two
+    /// damping rates apart (the pole on the cut, `coefficients`).
+    #[test]
+    fn equal_bodies_match_central_differences_in_every_field() {
+        for (contact, velocity) in [
+            ([0.012, 5e9, 6e9, 0.6, 1e-6], 8.0),
+            ([0.01, 1e9, 6e9, 0.35, 3e-6], 3.0),
+        ] {
+            let shell =
+                |name: &str, v: f64| Shell::new(name, 0.08, 0.006, 1500.0, 6e9, 0.25, v).unwrap();
+            let [radius, e0, e_inf, gamma, tau_eps] = contact;
+            let s = Scenario::new(
+                shell("head", 0.0),
+                shell("impactor", velocity),
+                Contact::new(radius, e0, e_inf, gamma, tau_eps).unwrap(),
+            )
+            .unwrap();
+            let solution = Solution::new(&s).unwrap();
+            assert_eq!(
+                solution.transform.b1, solution.transform.b2,
+                "not the reduced form"
+            );
+            check(&s, s.model().fields());
+            check_summary(&s);
+        }
     }
 
     #[test]

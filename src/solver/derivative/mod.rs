@@ -32,10 +32,10 @@
 //!
 //! # Where there is no derivative
 //!
-//! `None` for: `contact.gamma` at gamma = 1 (the bound; a cut appears below it), `contact.e0`
-//! and `contact.e_inf` at the spring E0 = E_inf (the bound; a cut appears below it), and a
-//! field that changes the two bodies' damping rates differently when they are equal (the
-//! reduced transform of equal bodies has divided out their common factor).
+//! `None` for: `contact.gamma` at gamma = 1 (the bound; a cut appears below it), and
+//! `contact.e0` and `contact.e_inf` at the spring E0 = E_inf (the bound; a cut appears below
+//! it). Equal bodies have every derivative: a field that moves the two damping rates apart
+//! adds a pole on the cut to the derivative's transform (`coefficients`).
 
 mod chain;
 mod coefficients;

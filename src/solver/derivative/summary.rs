@@ -9,7 +9,7 @@
 //! F(200 / Omega) d(200 / Omega).
 
 use super::chain::Tangent;
-use super::dual::{B2, THETA};
+use super::dual::THETA;
 use super::force::ForceDerivatives;
 use crate::domain::Field as Parameter;
 use crate::solver::decay::decay;
@@ -60,11 +60,6 @@ impl ForceDerivatives<'_> {
                 out[0][k] += d * e;
                 out[1][k] -= d * s * e;
                 out[2][k] += d * (1.0 - e) / s;
-            }
-        }
-        if self.reduced {
-            for row in &mut out {
-                row[B2] = 0.0;
             }
         }
         out
