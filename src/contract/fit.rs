@@ -232,7 +232,8 @@ pub struct FittedParameter {
     /// Whether the data determine it (no unit): false where the covariance is singular in it,
     /// where the covariance interval spans more than a factor 10 either way in the
     /// reparametrized space, or where the profile's ends are not found within that range;
-    /// `reason` says which.
+    /// false too where another fitted field fails one of these (the interval would hold only
+    /// with that field at its fitted value). `reason` says which.
     #[schema(example = true)]
     pub identifiable: bool,
     /// Why `identifiable` is false, in words (no unit): the test that failed and, for fields

@@ -6,9 +6,7 @@ use head_impact::contract::{Contract, Limits};
 use serde_json::{json, Value};
 
 /// xorshift64 (Marsaglia's 13, 7, 17), the stream these tests' scenarios and noise are drawn
-/// from. The coverage test's bounds (80 identifiable pairs, 85 % covered) hold on it; on
-/// `head_impact::math::Rng`'s stream the same seeds give 78 pairs, 64 of them covered, so the
-/// coverage figure depends on the draw and this stream stays until its bounds are revisited.
+/// from (fixed seeds: the figures in docs/fit.md are of these draws).
 struct Rng(u64);
 
 impl Rng {
@@ -191,14 +189,22 @@ fn normal(rng: &mut Rng) -> f64 {
     (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
 }
 
-/// Scenarios of the coverage test: more than the issue's 20, because 20 noisy scenarios gave
-/// only 5 identifiable pairs with covariance intervals, too few for a coverage figure.
+/// Scenarios of the default run's coverage test (the full one is
+/// [`the_95_percent_intervals_hold_the_truth_at_their_nominal_rate`]).
 const COVERAGE_SCENARIOS: usize = 100;
+
+/// The 99 % binomial band of 95 % for `pairs` intervals: where the count of intervals that
+/// hold the truth lies 99 times in 100 when they hold it at their nominal rate.
+fn nominal_band(pairs: u64) -> (u64, u64) {
+    use statrs::distribution::{Binomial, DiscreteCDF};
+    let band = Binomial::new(0.95, pairs).unwrap();
+    (band.inverse_cdf(0.005), band.inverse_cdf(0.995))
+}
 
 #[test]
 fn the_95_percent_intervals_cover_the_truth_under_one_percent_noise() {
     let mut rng = Rng::new(0x00dd_ba11);
-    let (mut pairs, mut covered) = (0, 0);
+    let (mut pairs, mut covered) = (0u64, 0u64);
     for (k, (scenario, time, force, peak)) in scenarios(COVERAGE_SCENARIOS, 0xc0ffee)
         .into_iter()
         .enumerate()
@@ -223,14 +229,15 @@ fn the_95_percent_intervals_cover_the_truth_under_one_percent_noise() {
             }
         }
     }
-    // At 1 % noise the four-parameter cost valley is often curved or flat on the scale of the
-    // linearized intervals; where the profile's ends are not found within a factor 10, the
-    // field is not identifiable.
-    eprintln!("1 % noise: {covered} of {pairs} identifiable parameters' intervals cover the truth");
-    assert!(pairs >= 80, "only {pairs} identifiable parameters");
+    let (low, high) = nominal_band(pairs);
+    eprintln!(
+        "1 % noise: {covered} of {pairs} identifiable parameters' intervals cover the truth \
+         (band {low} to {high})"
+    );
+    assert!(pairs >= 60, "only {pairs} identifiable parameters");
     assert!(
-        covered as f64 >= 0.85 * pairs as f64,
-        "{covered} of {pairs} intervals cover the truth"
+        (low..=high).contains(&covered),
+        "{covered} of {pairs} intervals cover the truth, outside {low} to {high}"
     );
 }
 
@@ -270,19 +277,80 @@ fn a_noise_free_pulse_without_sigma_fixes_its_parameters() {
     }
 }
 
-/// The coverage promise at its full size (issue 33): 300 random scenarios at 1 % noise, the
-/// four contact-law fields fitted, with `sigma` given and with it estimated from the residuals;
-/// the share of identifiable (scenario, parameter) pairs whose interval holds the truth must
-/// lie inside the 99 % binomial band of 95 %. It fails: on its default seeds 290 of 322
-/// intervals hold the truth with `sigma` (90.1 %, band 295 to 315), and 206 of 222 without it
-/// (92.8 %, inside its band 202 to 218, but fewer than 300 pairs). So it is ignored, and not in
-/// `.ci/run`, until the intervals are calibrated. Minutes long:
+/// Scenarios of the full coverage test: about 0.8 identifiable pairs each at 1 % noise
+/// (four fields fitted; a fit whose fields the data do not all fix has none), so that both
+/// counts exceed the 300 pairs asked.
+const FULL_COVERAGE_SCENARIOS: usize = 450;
+
+/// The noise of scenario `k`: its own xorshift stream, seeded by splitmix64 of the test's seed
+/// and `k`, so that the scenarios can be fitted on several threads in any order.
+fn noise_stream(seed: u64, k: usize) -> Rng {
+    let mut z = seed.wrapping_add((k as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    Rng::new((z ^ (z >> 31)).max(1))
+}
+
+/// (identifiable pairs, those whose interval holds the truth) over `pulses` at 1 % noise,
+/// with `sigma` given or not, on every core.
+fn coverage_counts(
+    pulses: &[(Value, Vec<f64>, Vec<f64>, f64)],
+    noise_seed: u64,
+    with_sigma: bool,
+) -> (u64, u64) {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|first| {
+                scope.spawn(move || {
+                    let (mut pairs, mut covered) = (0u64, 0u64);
+                    for k in (first..pulses.len()).step_by(threads) {
+                        let (scenario, time, force, peak) = &pulses[k];
+                        let mut rng = noise_stream(noise_seed, k);
+                        let sigma = 0.01 * peak;
+                        let noisy: Vec<f64> =
+                            force.iter().map(|f| f + sigma * normal(&mut rng)).collect();
+                        let mut request = fit_request(scenario, time, &noisy, sigma);
+                        if !with_sigma {
+                            request["measured"].as_object_mut().unwrap().remove("sigma");
+                        }
+                        let answer = fit(&request);
+                        assert_parameters_read_as_promised(&answer);
+                        for p in answer["parameters"].as_array().unwrap() {
+                            if p["identifiable"] != true {
+                                continue;
+                            }
+                            let truth = scenario["contact"][p["name"].as_str().unwrap()]
+                                .as_f64()
+                                .unwrap();
+                            let interval = &p["interval_95"];
+                            let (low, high) =
+                                (interval[0].as_f64().unwrap(), interval[1].as_f64().unwrap());
+                            pairs += 1;
+                            covered += u64::from(low <= truth && truth <= high);
+                        }
+                    }
+                    (pairs, covered)
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .map(|w| w.join().unwrap())
+            .fold((0, 0), |(a, b), (c, d)| (a + c, b + d))
+    })
+}
+
+/// The coverage promise at its full size (issue 33): 450 random scenarios at 1 % noise, the
+/// four contact-law fields fitted from starts off by a factor 2, with `sigma` given and with
+/// it estimated from the residuals. At least 300 identifiable (scenario, parameter) pairs
+/// each, and the share whose interval holds the truth inside the 99 % binomial band of 95 %.
+/// Minutes long, so ignored by default; `.ci/run` runs it:
 /// `cargo test --release --test it -- --ignored --nocapture the_95_percent_intervals_hold`;
-/// `COVERAGE_SEEDS=scenarios,noise` (hex or decimal) draws another set.
+/// `COVERAGE_SEEDS=scenarios,noise` (hex or decimal) draws another set (docs/fit.md).
 #[test]
-#[ignore = "the intervals under-cover (90.1 % with sigma): issue 33 item 1 is open"]
+#[ignore = "minutes long: .ci/run runs it"]
 fn the_95_percent_intervals_hold_the_truth_at_their_nominal_rate() {
-    use statrs::distribution::{Binomial, DiscreteCDF};
     let parse = |s: &str| {
         s.strip_prefix("0x")
             .map_or_else(|| s.parse().ok(), |h| u64::from_str_radix(h, 16).ok())
@@ -293,35 +361,11 @@ fn the_95_percent_intervals_hold_the_truth_at_their_nominal_rate() {
             let (a, b) = v.split_once(',').expect("COVERAGE_SEEDS=a,b");
             (parse(a), parse(b))
         });
-    let pulses = scenarios(300, scenario_seed);
+    let pulses = scenarios(FULL_COVERAGE_SCENARIOS, scenario_seed);
     let mut failures = Vec::new();
     for with_sigma in [true, false] {
-        let mut rng = Rng::new(noise_seed);
-        let (mut pairs, mut covered) = (0u64, 0u64);
-        for (scenario, time, force, peak) in &pulses {
-            let sigma = 0.01 * peak;
-            let noisy: Vec<f64> = force.iter().map(|f| f + sigma * normal(&mut rng)).collect();
-            let mut request = fit_request(scenario, time, &noisy, sigma);
-            if !with_sigma {
-                request["measured"].as_object_mut().unwrap().remove("sigma");
-            }
-            let answer = fit(&request);
-            assert_parameters_read_as_promised(&answer);
-            for p in answer["parameters"].as_array().unwrap() {
-                if p["identifiable"] != true {
-                    continue;
-                }
-                let truth = scenario["contact"][p["name"].as_str().unwrap()]
-                    .as_f64()
-                    .unwrap();
-                let interval = &p["interval_95"];
-                let (low, high) = (interval[0].as_f64().unwrap(), interval[1].as_f64().unwrap());
-                pairs += 1;
-                covered += u64::from(low <= truth && truth <= high);
-            }
-        }
-        let band = Binomial::new(0.95, pairs).unwrap();
-        let (low, high) = (band.inverse_cdf(0.005), band.inverse_cdf(0.995));
+        let (pairs, covered) = coverage_counts(&pulses, noise_seed, with_sigma);
+        let (low, high) = nominal_band(pairs);
         eprintln!(
             "seeds {scenario_seed:#x},{noise_seed:#x}, sigma given {with_sigma}: {covered} of \
              {pairs} identifiable intervals hold the truth (band {low} to {high})"

@@ -44,6 +44,21 @@ pub(super) fn refine(problem: &Search<'_>, start: Vec<f64>) -> Option<Refined> {
                 termination: "the residuals vanish",
             });
         }
+        // Close enough for the problem's purpose (a profile's re-fit): the undamped step's
+        // predicted decrease, g^T (J^T J)^-1 g / 2, is at most `enough`.
+        if problem.enough > 0.0 {
+            if let Some(gauss_newton) = a.clone().cholesky() {
+                let remaining = 0.5 * g.dot(&gauss_newton.solve(&g));
+                if remaining <= problem.enough {
+                    return Some(Refined {
+                        evaluation: current,
+                        iterations: iteration - 1,
+                        converged: true,
+                        termination: "the decrease still predicted is below the re-fit's need",
+                    });
+                }
+            }
+        }
         let mut damped = a.clone();
         for i in 0..p {
             damped[(i, i)] += lam * a[(i, i)].max(1e-12 * scale);

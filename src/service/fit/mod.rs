@@ -56,6 +56,13 @@
 //! without sigma. Otherwise the covariance interval is given (none beyond 3 ln 10, a factor
 //! 1000), `identifiable` is false and `reason` names the test that failed. Every interval
 //! holds its estimate.
+//!
+//! The tests on J_u come first, for every field, and a field is identifiable only when every
+//! fitted field passes them and no profile runs past ln 10: a field the data do not fix stays
+//! where the search left it (often at a bound), and the others' intervals would hold only with
+//! it there. With `sigma` these tests read the model's Fisher information J^T J at the
+//! estimate, not the residuals; the profile reads the data. A profile's re-fit stops once the
+//! decrease the Gauss-Newton model still predicts is below 1e-3 of the rise it measures.
 
 mod levenberg_marquardt;
 mod map;

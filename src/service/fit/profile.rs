@@ -47,6 +47,12 @@ impl ProfileFailure {
 /// Evaluations one re-fit of a profile may take: the other fields from a nearby start.
 pub(super) const PROFILE_EVALUATIONS: usize = 30;
 
+/// A profile's re-fit stops when the Gauss-Newton model predicts a further decrease of the
+/// cost below this share of the rise sought: the rise is then known to 1e-3 of itself, well
+/// inside [`PROFILE_TOLERANCE`], and a re-fit from the linearized path takes a few steps
+/// instead of some twenty to reach rounding.
+const PROFILE_ENOUGH: f64 = 1e-3;
+
 /// Points of the profile tried at one end of an interval at most.
 const PROFILE_POINTS: usize = 5;
 
@@ -98,6 +104,7 @@ pub(super) fn profile_interval(
             },
             weights: problem.weights,
             budget: PROFILE_EVALUATIONS.min(left),
+            enough: PROFILE_ENOUGH * rise,
             evaluations: std::cell::Cell::new(0),
             cancel: problem.cancel,
             slowest: problem.slowest,
@@ -123,10 +130,16 @@ pub(super) fn profile_interval(
         let refined = refine(&profile, z);
         spent();
         let refined = refined.ok_or(ProfileFailure::RefitFailed)?;
-        refined
-            .converged
-            .then_some((refined.evaluation.cost - at.cost, refined.evaluation.values))
-            .ok_or(ProfileFailure::RefitFailed)
+        // A re-fit cut short by the fit's share of evaluations, or its time, is the budget's
+        // failure, not the re-fit's.
+        let cut_short = profile.out_of_time()
+            || (profile.budget < PROFILE_EVALUATIONS
+                && profile.evaluations.get() >= profile.budget);
+        match (refined.converged, cut_short) {
+            (true, _) => Ok((refined.evaluation.cost - at.cost, refined.evaluation.values)),
+            (false, true) => Err(ProfileFailure::OutOfBudget),
+            (false, false) => Err(ProfileFailure::RefitFailed),
+        }
     };
     let target = rise.sqrt();
     let mut ends = [0.0; 2];

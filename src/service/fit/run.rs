@@ -60,6 +60,7 @@ pub fn fit(case: &FitCase, cancel: &Cancel) -> Result<FitResponse, SolveError> {
         map,
         weights: &weights,
         budget: MAX_EVALUATIONS,
+        enough: 0.0,
         evaluations: std::cell::Cell::new(0),
         cancel,
         slowest: &std::cell::Cell::new(std::time::Duration::ZERO),
@@ -76,11 +77,11 @@ pub fn fit(case: &FitCase, cancel: &Cancel) -> Result<FitResponse, SolveError> {
         let z = problem.map.coordinates(&r.evaluation.values);
         !r.converged
             || !within_noise(r)
-                && problem.map.fit.iter().zip(&z).any(|(f, z)| {
-                    matches!(
-                        f,
-                        FitField::E0 | FitField::EInf | FitField::Gamma | FitField::Radius
-                    ) && (z.abs() > SATURATED || !z.is_finite())
+                && problem.map.fit.iter().zip(&z).any(|(&f, z)| {
+                    // e_inf's coordinate is logistic only with e0 fixed (else it is ln e_inf).
+                    let logistic = matches!(f, FitField::E0 | FitField::Gamma | FitField::Radius)
+                        || (f == FitField::EInf && !problem.map.has(FitField::E0));
+                    logistic && (z.abs() > SATURATED || !z.is_finite())
                 })
     };
     if case.given.iter().all(|g| *g)

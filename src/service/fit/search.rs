@@ -46,6 +46,10 @@ pub(super) struct Search<'a> {
     /// Evaluations allowed: [`MAX_EVALUATIONS`] for a fit's search; for one re-fit of a
     /// profile, [`super::profile::PROFILE_EVALUATIONS`] or what is left of the fit's share for profiles.
     pub(super) budget: usize,
+    /// A refinement has converged when the decrease of the cost that the Gauss-Newton model
+    /// still predicts is at most this: 0 for a fit (a minimum to rounding); for a profile's
+    /// re-fit a small share of the rise it measures, which needs no more.
+    pub(super) enough: f64,
     /// Evaluations so far, against `budget`.
     pub(super) evaluations: std::cell::Cell<usize>,
     /// The fit's cancellation and deadline.

@@ -2,7 +2,7 @@
 //! intervals and identifiability (see the module's notes).
 
 use super::map::{from_u, to_u};
-use super::profile::profile_interval;
+use super::profile::{profile_interval, ProfileFailure};
 use super::search::{Evaluation, Search};
 use crate::contract::fit::FitField;
 use crate::math::students_t_quantile;
@@ -98,6 +98,16 @@ pub(super) fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty 
         out.reason = vec![Some("the covariance of the fit cannot be computed".to_owned()); p];
         return out;
     };
+    // A field's interval is a valid one only when every other fitted field is fixed by the
+    // data too: the profile re-fits the others from the end point, and one the data do not
+    // fix sits where the search left it (often a bound), so the interval would be conditional
+    // on that value. The cheap tests first: if one fails, no profile is run.
+    let loose = |i: usize| {
+        let half = t * c[(i, i)].sqrt();
+        singular_of[i] || rank_deficient[i] || !half.is_finite() || half >= LN_10
+    };
+    let any_loose = (0..p).any(loose);
+    let mut unbounded = vec![false; p];
     for (i, &f) in fit.iter().enumerate() {
         let se_u = c[(i, i)].sqrt();
         if singular_of[i] {
@@ -159,6 +169,9 @@ pub(super) fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty 
         } else if half < QUADRATIC_HALF_WIDTH {
             out.interval[i] = Some(around(low, high));
             out.identifiable[i] = true;
+        } else if any_loose {
+            // The covariance interval, conditional on the loose fields (reason set below).
+            out.interval[i] = Some(around(low, high));
         } else {
             out.interval[i] = Some(around(low, high));
             match profile_interval(problem, at, i, half, &c, 0.5 * t * t * s2) {
@@ -166,13 +179,41 @@ pub(super) fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty 
                     out.interval[i] = Some(around(back(f, u + below), back(f, u + above)));
                     out.identifiable[i] = true;
                 }
-                Err(failure) => out.reason[i] = Some(failure.words().to_owned()),
+                Err(failure) => {
+                    out.reason[i] = Some(failure.words().to_owned());
+                    // Only a profile that does not close says the data leave the field
+                    // loose; one cut short or failed leaves the others' profiles as they are.
+                    unbounded[i] = failure == ProfileFailure::Unbounded;
+                }
             }
         }
         for j in 0..p {
             let r = c[(i, j)] / (c[(i, i)] * c[(j, j)]).sqrt();
             out.correlation[i][j] =
                 (r.is_finite() && !rank_deficient[j]).then_some(r.clamp(-1.0, 1.0));
+        }
+    }
+    // Every field the data fix, when another is not: its interval holds those at their fitted
+    // values.
+    let unfixed: Vec<&str> = (0..p)
+        .filter(|&i| loose(i) || unbounded[i])
+        .map(name)
+        .collect();
+    if !unfixed.is_empty() {
+        for i in 0..p {
+            if out.identifiable[i] || out.reason[i].is_none() {
+                out.identifiable[i] = false;
+                let (value, it) = if unfixed.len() == 1 {
+                    ("value", "it")
+                } else {
+                    ("values", "them")
+                };
+                out.reason[i] = Some(format!(
+                    "its interval holds only with {} at the fitted {value}, which the data do \
+                     not fix: hold {it} fixed at known values, or fit fewer fields",
+                    unfixed.join(", "),
+                ));
+            }
         }
     }
     out
