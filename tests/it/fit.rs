@@ -86,19 +86,30 @@ const FIELDS: [&str; 4] = ["e0", "e_inf", "gamma", "tau_eps"];
 
 /// The fit request of `scenario` from the start off by a factor 2 (gamma by 0.2).
 fn fit_request(scenario: &Value, time: &[f64], force: &[f64], sigma: f64) -> Value {
+    fit_request_of(scenario, time, force, sigma, &FIELDS)
+}
+
+/// The fit request of `fields` of `scenario`, each started off by a factor 2 (gamma by 0.2),
+/// the others fixed at their true values.
+fn fit_request_of(
+    scenario: &Value,
+    time: &[f64],
+    force: &[f64],
+    sigma: f64,
+    fields: &[&str],
+) -> Value {
     let mut request = scenario.clone();
     let c = &mut request["contact"];
-    let get = |c: &Value, name: &str| c[name].as_f64().unwrap();
-    let gamma = get(c, "gamma");
-    c["e0"] = json!(get(c, "e0") / 2.0);
-    c["e_inf"] = json!(get(c, "e_inf") * 2.0);
-    c["tau_eps"] = json!(get(c, "tau_eps") * 2.0);
-    c["gamma"] = json!(if gamma > 0.7 {
-        gamma - 0.2
-    } else {
-        gamma + 0.2
-    });
-    request["fit"] = json!(FIELDS);
+    for &name in fields {
+        let value = c[name].as_f64().unwrap();
+        c[name] = json!(match name {
+            "e0" => value / 2.0,
+            "gamma" if value > 0.7 => value - 0.2,
+            "gamma" => value + 0.2,
+            _ => value * 2.0,
+        });
+    }
+    request["fit"] = json!(fields);
     request["measured"] = json!({"time": time, "force": force, "sigma": sigma});
     request
 }
@@ -297,6 +308,7 @@ fn coverage_counts(
     pulses: &[(Value, Vec<f64>, Vec<f64>, f64)],
     noise_seed: u64,
     with_sigma: bool,
+    fields_of: &(dyn Fn(usize) -> Vec<&'static str> + Sync),
 ) -> (u64, u64) {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     std::thread::scope(|scope| {
@@ -310,7 +322,8 @@ fn coverage_counts(
                         let sigma = 0.01 * peak;
                         let noisy: Vec<f64> =
                             force.iter().map(|f| f + sigma * normal(&mut rng)).collect();
-                        let mut request = fit_request(scenario, time, &noisy, sigma);
+                        let mut request =
+                            fit_request_of(scenario, time, &noisy, sigma, &fields_of(k));
                         if !with_sigma {
                             request["measured"].as_object_mut().unwrap().remove("sigma");
                         }
@@ -351,6 +364,35 @@ fn coverage_counts(
 #[test]
 #[ignore = "minutes long: .ci/run runs it"]
 fn the_95_percent_intervals_hold_the_truth_at_their_nominal_rate() {
+    assert_nominal_coverage("four fields", FULL_COVERAGE_SCENARIOS, &|_| FIELDS.to_vec());
+}
+
+/// The same promise for fits of one, two or three of the four fields (the others fixed at the
+/// truth): scenario k fits the (k mod 14)-th of the 14 such subsets. About a minute; `.ci/run`
+/// runs it.
+#[test]
+#[ignore = "a minute long: .ci/run runs it"]
+fn the_95_percent_intervals_hold_for_one_to_three_fields() {
+    let subsets: Vec<Vec<&'static str>> = (1u32..15)
+        .filter(|m| m.count_ones() < 4)
+        .map(|m| {
+            (0..4)
+                .filter(|i| m & (1 << i) != 0)
+                .map(|i| FIELDS[i])
+                .collect()
+        })
+        .collect();
+    assert_eq!(subsets.len(), 14);
+    assert_nominal_coverage("one to three fields", 250, &|k| subsets[k % 14].clone());
+}
+
+/// At least 300 identifiable pairs over `count` scenarios, with and without `sigma`, and the
+/// count of intervals holding the truth inside the 99 % binomial band of 95 %.
+fn assert_nominal_coverage(
+    what: &str,
+    count: usize,
+    fields_of: &(dyn Fn(usize) -> Vec<&'static str> + Sync),
+) {
     let parse = |s: &str| {
         s.strip_prefix("0x")
             .map_or_else(|| s.parse().ok(), |h| u64::from_str_radix(h, 16).ok())
@@ -361,14 +403,14 @@ fn the_95_percent_intervals_hold_the_truth_at_their_nominal_rate() {
             let (a, b) = v.split_once(',').expect("COVERAGE_SEEDS=a,b");
             (parse(a), parse(b))
         });
-    let pulses = scenarios(FULL_COVERAGE_SCENARIOS, scenario_seed);
+    let pulses = scenarios(count, scenario_seed);
     let mut failures = Vec::new();
     for with_sigma in [true, false] {
-        let (pairs, covered) = coverage_counts(&pulses, noise_seed, with_sigma);
+        let (pairs, covered) = coverage_counts(&pulses, noise_seed, with_sigma, fields_of);
         let (low, high) = nominal_band(pairs);
         eprintln!(
-            "seeds {scenario_seed:#x},{noise_seed:#x}, sigma given {with_sigma}: {covered} of \
-             {pairs} identifiable intervals hold the truth (band {low} to {high})"
+            "{what}, seeds {scenario_seed:#x},{noise_seed:#x}, sigma given {with_sigma}: \
+             {covered} of {pairs} identifiable intervals hold the truth (band {low} to {high})"
         );
         if pairs < 300 || covered < low || covered > high {
             failures.push(format!(
@@ -378,6 +420,63 @@ fn the_95_percent_intervals_hold_the_truth_at_their_nominal_rate() {
         }
     }
     assert!(failures.is_empty(), "{failures:?}");
+}
+
+/// The issue's hard corner: skull-like shells, gamma 0.05, e0 / e_inf = 1/8, tau_eps 1e-3 s
+/// (a thousand contact durations), noise-free, the four fields fitted from each of the 16
+/// starts off by a factor 2 either way (those with e0 <= e_inf). Every fitted pulse is within
+/// 1e-7 of the peak; each converged fit has its parameters to 1e-6 and identifiable.
+#[test]
+fn the_hard_corner_is_fitted_from_starts_off_by_a_factor_2() {
+    let shell = |velocity: f64| {
+        json!({"radius": 0.08, "thickness": 0.007, "density": 1900.0,
+            "youngs_modulus": 6.5e9, "poisson_ratio": 0.22, "velocity": velocity})
+    };
+    let scenario = json!({"head": shell(0.0), "impactor": shell(5.0), "contact":
+        {"radius": 0.012, "e0": 6e9 / 8.0, "e_inf": 6e9, "gamma": 0.05, "tau_eps": 1e-3}});
+    let (time, force, peak) = pulse(&scenario).expect("the solver answers the corner");
+    let (mut starts, mut converged) = (0, 0);
+    for mask in 0..16u32 {
+        let mut request = fit_request_of(&scenario, &time, &force, 1e-4 * peak, &FIELDS);
+        request["measured"].as_object_mut().unwrap().remove("sigma");
+        for (i, name) in FIELDS.iter().enumerate() {
+            let truth = scenario["contact"][name].as_f64().unwrap();
+            request["contact"][name] = json!(truth * if mask & (1 << i) != 0 { 2.0 } else { 0.5 });
+        }
+        let c = &request["contact"];
+        if c["e0"].as_f64() > c["e_inf"].as_f64() {
+            continue;
+        }
+        starts += 1;
+        let answer = fit(&request);
+        assert_parameters_read_as_promised(&answer);
+        let fitted = answer["fitted"]["history"]["force"].as_array().unwrap();
+        let worst = fitted
+            .iter()
+            .zip(&force)
+            .map(|(f, y)| (f.as_f64().unwrap() - y).abs())
+            .fold(0.0f64, f64::max);
+        assert!(
+            worst <= 1e-7 * peak,
+            "start {mask:04b}: worst {worst}, peak {peak}"
+        );
+        if answer["converged"] == true {
+            converged += 1;
+            for p in answer["parameters"].as_array().unwrap() {
+                let truth = scenario["contact"][p["name"].as_str().unwrap()]
+                    .as_f64()
+                    .unwrap();
+                let value = p["value"].as_f64().unwrap();
+                assert!(
+                    ((value - truth) / truth).abs() <= 1e-6,
+                    "start {mask:04b}: {p}"
+                );
+                assert_eq!(p["identifiable"], true, "start {mask:04b}: {p}");
+            }
+        }
+    }
+    eprintln!("hard corner: {converged} of {starts} starts converged to the truth");
+    assert!(converged > 0, "no start converged");
 }
 
 #[test]

@@ -4,7 +4,7 @@
 use super::search::{Evaluation, Search};
 
 /// Iterations of one refinement at most.
-const MAX_ITERATIONS: usize = 200;
+const MAX_ITERATIONS: usize = 2000;
 /// Largest change of one search coordinate in one step.
 const MAX_STEP: f64 = 2.0;
 
@@ -138,6 +138,6 @@ pub(super) fn refine(problem: &Search<'_>, start: Vec<f64>) -> Option<Refined> {
         evaluation: current,
         iterations: MAX_ITERATIONS,
         converged: false,
-        termination: "the iteration limit of a refined start (200) was reached",
+        termination: "the iteration limit of a refined start (2000) was reached",
     })
 }

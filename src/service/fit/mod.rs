@@ -25,11 +25,11 @@
 //! 0.3, 0.6, 0.9; tau_eps in decades around 1/Omega; e_inf from the initial slope
 //! F'(0+) = e_inf (V02 - V01); e0 at 0.3 and 0.8 of e_inf; radius at 0.3, 0.6, 0.9 of R_min);
 //! the three starts of lowest cost are refined and the best end point is kept. A refinement
-//! from given starts that ends in a degenerate corner (a logistic coordinate beyond 15) or
-//! does not converge is followed by one from the grid's best start, unless a sigma was given
-//! and the end point's chi-square is below its 0.999 quantile: then the corner explains the
-//! data to within their noise, and is the answer (a parameter the data cannot fix runs off to
-//! its bound, which `identifiable` reports). A fit evaluates the residuals and Jacobian at most
+//! from given starts that ends in a degenerate corner (a logistic coordinate beyond 15), a
+//! poor fit (R^2 below 0.99, weighted) or does not converge is followed by one from the grid's
+//! best start, unless a sigma was given and the end point's chi-square is below its 0.999
+//! quantile: then the end point explains the data to within their noise, and is the answer (a
+//! parameter the data cannot fix runs off to its bound, which `identifiable` reports). A fit evaluates the residuals and Jacobian at most
 //! [`MAX_EVALUATIONS`] times over all its starts; when that is spent, or the fit's deadline
 //! (its [`crate::service::cancel::Cancel`]'s, less three of its slowest evaluations) is near,
 //! the best point so far is the answer with `converged: false`.
@@ -42,8 +42,8 @@
 //! the correlation is C_u's. The covariance interval u +- t_{0.975, n-p} sqrt(C_u,ii), mapped
 //! back, is where the search for the profile-likelihood interval starts: at each end the field
 //! is held and the other fitted fields re-fitted, until the cost has risen by t^2 s^2 / 2
-//! (`profile_interval`; these re-fits come on top of [`MAX_EVALUATIONS`], and all of one
-//! fit's together stop where the fit's evaluations reach twice it). The profile interval
+//! (`profile_interval`; these re-fits come on top of the fit's evaluations, at most 600 for
+//! all of one fit's profiles together). The profile interval
 //! follows a curved or skewed cost valley that the covariance interval misses; docs/fit.md
 //! gives how often each covers the truth under 1 % noise.
 //!

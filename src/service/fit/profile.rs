@@ -3,7 +3,7 @@
 
 use super::levenberg_marquardt::refine;
 use super::map::{from_u, to_u, Map, Values};
-use super::search::{Evaluation, Search, MAX_EVALUATIONS};
+use super::search::{Evaluation, Search};
 use crate::contract::fit::FitField;
 use nalgebra::DMatrix;
 
@@ -44,6 +44,9 @@ impl ProfileFailure {
     }
 }
 
+/// Evaluations all the profiles of one fit may take together, on top of the fit's own.
+pub(super) const PROFILE_BUDGET: usize = 600;
+
 /// Evaluations one re-fit of a profile may take: the other fields from a nearby start.
 pub(super) const PROFILE_EVALUATIONS: usize = 30;
 
@@ -78,6 +81,7 @@ pub(super) fn profile_interval(
     reach: f64,
     c: &DMatrix<f64>,
     rise: f64,
+    limit: usize,
 ) -> Result<[f64; 2], ProfileFailure> {
     let fit = &problem.map.fit;
     let r_max = problem.map.r_max;
@@ -89,8 +93,8 @@ pub(super) fn profile_interval(
     let profile_at = |d: f64, start: &Values| -> Result<(f64, Values), ProfileFailure> {
         let mut fixed = *start;
         fixed.set(held, from_u(held, u_held + d, r_max));
-        // Every profile of one fit draws on the fit's own counter, up to twice its budget.
-        let left = (2 * MAX_EVALUATIONS).saturating_sub(problem.evaluations.get());
+        // Every profile of one fit draws on the fit's own counter, up to `limit`.
+        let left = limit.saturating_sub(problem.evaluations.get());
         // Past the fit's deadline, no more re-fits: the covariance interval is the answer.
         if left == 0 || problem.out_of_time() {
             return Err(ProfileFailure::OutOfBudget);

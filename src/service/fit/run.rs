@@ -20,6 +20,10 @@ use crate::solver::SolveError;
 /// or 1): the search ran into a degenerate corner, and the grid is tried as well.
 const SATURATED: f64 = 15.0;
 
+/// An end point that leaves more than this share of the data's spread about their mean
+/// unexplained (R^2 below 0.99) is a poor fit: the grid is tried as well.
+const POOR_FIT: f64 = 0.01;
+
 /// Parses, validates and fits one request body: the exact bytes of a 200 answer of
 /// `POST /fit`, or the problem it would answer. This is `head-impact fit`.
 ///
@@ -66,16 +70,29 @@ pub fn fit(case: &FitCase, cancel: &Cancel) -> Result<FitResponse, SolveError> {
         slowest: &std::cell::Cell::new(std::time::Duration::ZERO),
     };
     let mut best = refine_from(&problem, starts(case, &problem.map), REFINED_STARTS);
-    // From given starts, an end in a degenerate corner (or no convergence): try the grid too.
+    // From given starts, an end in a degenerate corner, a poor fit or no convergence: try the
+    // grid too.
     // A corner is the answer, not a trap, when the end point explains the data to within the
     // stated noise: its chi-square is below its 0.999 quantile.
     let dof = (case.time.len() - case.fit.len()) as f64;
     let within_noise = |r: &Refined| {
         case.sigma.is_some() && 2.0 * r.evaluation.cost <= chi_square_quantile(0.999, dof)
     };
+    // The weighted spread of the data about their mean: an end point that leaves more than
+    // POOR_FIT of it unexplained (beyond the noise, with sigma) is a false minimum to escape.
+    let spread: f64 = {
+        let mean = case.force.iter().sum::<f64>() / case.force.len() as f64;
+        case.force
+            .iter()
+            .zip(&weights)
+            .map(|(y, w)| (w * (y - mean)).powi(2))
+            .sum()
+    };
+    let poor = |r: &Refined| !within_noise(r) && 2.0 * r.evaluation.cost > POOR_FIT * spread;
     let cornered = |r: &Refined| {
         let z = problem.map.coordinates(&r.evaluation.values);
         !r.converged
+            || poor(r)
             || !within_noise(r)
                 && problem.map.fit.iter().zip(&z).any(|(&f, z)| {
                     // e_inf's coordinate is logistic only with e0 fixed (else it is ln e_inf).

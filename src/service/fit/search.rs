@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 /// Evaluations (residuals and Jacobian) of one fit's search at most, over all its starts; its
 /// profile intervals may take as many again. The bound on a fit's time: each evaluation is
 /// one solve and one pass over the measured times.
-pub const MAX_EVALUATIONS: usize = 300;
+pub const MAX_EVALUATIONS: usize = 3000;
 
 /// The search stops this many of its slowest evaluations before its deadline: what is left
 /// to do then (the evaluation under way, the start of a refinement, the fitted answer) ends

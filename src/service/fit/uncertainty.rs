@@ -2,7 +2,7 @@
 //! intervals and identifiability (see the module's notes).
 
 use super::map::{from_u, to_u};
-use super::profile::{profile_interval, ProfileFailure};
+use super::profile::{profile_interval, ProfileFailure, PROFILE_BUDGET};
 use super::search::{Evaluation, Search};
 use crate::contract::fit::FitField;
 use crate::math::students_t_quantile;
@@ -107,6 +107,8 @@ pub(super) fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty 
         singular_of[i] || rank_deficient[i] || !half.is_finite() || half >= LN_10
     };
     let any_loose = (0..p).any(loose);
+    // The profiles' evaluations, all fields together, on top of what the fit spent.
+    let limit = problem.evaluations.get() + PROFILE_BUDGET;
     let mut unbounded = vec![false; p];
     for (i, &f) in fit.iter().enumerate() {
         let se_u = c[(i, i)].sqrt();
@@ -174,7 +176,7 @@ pub(super) fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty 
             out.interval[i] = Some(around(low, high));
         } else {
             out.interval[i] = Some(around(low, high));
-            match profile_interval(problem, at, i, half, &c, 0.5 * t * t * s2) {
+            match profile_interval(problem, at, i, half, &c, 0.5 * t * t * s2, limit) {
                 Ok([below, above]) => {
                     out.interval[i] = Some(around(back(f, u + below), back(f, u + above)));
                     out.identifiable[i] = true;
