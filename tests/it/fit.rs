@@ -422,6 +422,17 @@ fn assert_nominal_coverage(
     assert!(failures.is_empty(), "{failures:?}");
 }
 
+/// The largest |fitted - measured| force of a fit's answer (N).
+fn worst_deviation(answer: &Value, force: &[f64]) -> f64 {
+    answer["fitted"]["history"]["force"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(force)
+        .map(|(f, y)| (f.as_f64().unwrap() - y).abs())
+        .fold(0.0f64, f64::max)
+}
+
 /// The hard corner: skull-like shells, gamma 0.05, e0 / e_inf = 1/8, tau_eps 1e-3 s
 /// (a thousand contact durations), noise-free, the four fields fitted from each of the 16
 /// starts off by a factor 2 either way (those with e0 <= e_inf). Every fitted pulse is within
@@ -450,12 +461,7 @@ fn the_hard_corner_is_fitted_from_starts_off_by_a_factor_2() {
         starts += 1;
         let answer = fit(&request);
         assert_parameters_read_as_promised(&answer);
-        let fitted = answer["fitted"]["history"]["force"].as_array().unwrap();
-        let worst = fitted
-            .iter()
-            .zip(&force)
-            .map(|(f, y)| (f.as_f64().unwrap() - y).abs())
-            .fold(0.0f64, f64::max);
+        let worst = worst_deviation(&answer, &force);
         assert!(
             worst <= 1e-7 * peak,
             "start {mask:04b}: worst {worst}, peak {peak}"
@@ -488,12 +494,7 @@ fn an_omitted_start_is_found_from_the_grid() {
     contact.remove("tau_eps");
     let answer = fit(&request);
     assert_eq!(answer["converged"], true, "{answer:#}");
-    let fitted = answer["fitted"]["history"]["force"].as_array().unwrap();
-    let worst = fitted
-        .iter()
-        .zip(&force)
-        .map(|(f, y)| (f.as_f64().unwrap() - y).abs())
-        .fold(0.0f64, f64::max);
+    let worst = worst_deviation(&answer, &force);
     assert!(
         worst <= 1e-8 * peak,
         "worst residual {worst} of peak {peak}"
