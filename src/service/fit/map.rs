@@ -116,6 +116,16 @@ impl Map {
         (v, d)
     }
 
+    /// Whether `field`'s coordinate is logistic (bounded both ways), not a logarithm: e_inf's
+    /// is logistic only with e0 fixed (e_inf = e0 / logistic(z)).
+    pub(super) fn is_logistic(&self, field: FitField) -> bool {
+        match field {
+            FitField::Radius | FitField::Gamma | FitField::E0 => true,
+            FitField::TauEps => false,
+            FitField::EInf => !self.has(FitField::E0),
+        }
+    }
+
     /// z of values (the inverse of [`Map::values`]).
     pub(super) fn coordinates(&self, v: &Values) -> Vec<f64> {
         self.fit

@@ -29,8 +29,8 @@
 //! poor fit (R^2 below 0.99, weighted) or does not converge is followed by one from the grid's
 //! best start, unless a sigma was given and the end point's chi-square is below its 0.999
 //! quantile: then the end point explains the data to within their noise, and is the answer (a
-//! parameter the data cannot fix runs off to its bound, which `identifiable` reports). A fit evaluates the residuals and Jacobian at most
-//! [`MAX_EVALUATIONS`] times over all its starts; when that is spent, or the fit's deadline
+//! parameter the data cannot fix runs off to its bound, which `identifiable` reports). A fit
+//! evaluates the residuals and Jacobian at most [`MAX_EVALUATIONS`] times over all its starts; when that is spent, or the fit's deadline
 //! (its [`crate::service::cancel::Cancel`]'s, less three of its slowest evaluations) is near,
 //! the best point so far is the answer with `converged: false`.
 //!
@@ -43,9 +43,9 @@
 //! back, is where the search for the profile-likelihood interval starts: at each end the field
 //! is held and the other fitted fields re-fitted, until the cost has risen by t^2 s^2 / 2
 //! (`profile_interval`; these re-fits come on top of the fit's evaluations, at most 600 for
-//! all of one fit's profiles together). The profile interval
-//! follows a curved or skewed cost valley that the covariance interval misses; docs/fit.md
-//! gives how often each covers the truth under 1 % noise.
+//! all of one fit's profiles together). The profile interval follows a curved or skewed cost
+//! valley that the covariance interval misses; docs/fit.md gives how often the intervals
+//! cover the truth under 1 % noise.
 //!
 //! A parameter is identifiable, and its interval is the profile's, when J_u (columns scaled to
 //! unit length) has no singular value below 1e-9 of the largest with a component of that

@@ -7,7 +7,7 @@ use super::multistart::{refine_from, starts, REFINED_STARTS, RETRY_STARTS};
 use super::search::{Search, MAX_EVALUATIONS};
 use super::uncertainty::uncertainty;
 use crate::contract::answer::ImpactResponse;
-use crate::contract::fit::{FitCase, FitField, FitRequest, FitResponse, FittedParameter};
+use crate::contract::fit::{FitCase, FitRequest, FitResponse, FittedParameter};
 use crate::contract::impact::ContactParameters;
 use crate::contract::{Contract, Problem};
 use crate::domain::{Contact, ImpactCase, OutputSpec};
@@ -88,22 +88,18 @@ pub fn fit(case: &FitCase, cancel: &Cancel) -> Result<FitResponse, SolveError> {
             .map(|(y, w)| (w * (y - mean)).powi(2))
             .sum()
     };
-    let poor = |r: &Refined| !within_noise(r) && 2.0 * r.evaluation.cost > POOR_FIT * spread;
-    let cornered = |r: &Refined| {
+    let suspect = |r: &Refined| {
         let z = problem.map.coordinates(&r.evaluation.values);
-        !r.converged
-            || poor(r)
-            || !within_noise(r)
-                && problem.map.fit.iter().zip(&z).any(|(&f, z)| {
-                    // e_inf's coordinate is logistic only with e0 fixed (else it is ln e_inf).
-                    let logistic = matches!(f, FitField::E0 | FitField::Gamma | FitField::Radius)
-                        || (f == FitField::EInf && !problem.map.has(FitField::E0));
-                    logistic && (z.abs() > SATURATED || !z.is_finite())
-                })
+        let poor = 2.0 * r.evaluation.cost > POOR_FIT * spread;
+        let saturated =
+            problem.map.fit.iter().zip(&z).any(|(&f, z)| {
+                problem.map.is_logistic(f) && (z.abs() > SATURATED || !z.is_finite())
+            });
+        !r.converged || (!within_noise(r) && (poor || saturated))
     };
     if case.given.iter().all(|g| *g)
         && !problem.out_of_time()
-        && best.as_ref().is_none_or(|(r, _)| cornered(r))
+        && best.as_ref().is_none_or(|(r, _)| suspect(r))
     {
         let mut all_omitted = case.clone();
         all_omitted.given = vec![false; case.fit.len()];

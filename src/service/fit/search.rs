@@ -11,7 +11,7 @@ use nalgebra::{DMatrix, DVector};
 use std::time::{Duration, Instant};
 
 /// Evaluations (residuals and Jacobian) of one fit's search at most, over all its starts; its
-/// profile intervals may take as many again. The bound on a fit's time: each evaluation is
+/// profile intervals take at most [`super::profile::PROFILE_BUDGET`] more. The bound on a fit's time: each evaluation is
 /// one solve and one pass over the measured times.
 pub const MAX_EVALUATIONS: usize = 3000;
 

@@ -202,19 +202,20 @@ pub(super) fn uncertainty(problem: &Search<'_>, at: &Evaluation) -> Uncertainty 
         .map(name)
         .collect();
     if !unfixed.is_empty() {
+        let (value, it) = if unfixed.len() == 1 {
+            ("value", "it")
+        } else {
+            ("values", "them")
+        };
+        let conditional = format!(
+            "its interval holds only with {} at the fitted {value}, which the data do not fix: \
+             hold {it} fixed at known values, or fit fewer fields",
+            unfixed.join(", "),
+        );
         for i in 0..p {
             if out.identifiable[i] || out.reason[i].is_none() {
                 out.identifiable[i] = false;
-                let (value, it) = if unfixed.len() == 1 {
-                    ("value", "it")
-                } else {
-                    ("values", "them")
-                };
-                out.reason[i] = Some(format!(
-                    "its interval holds only with {} at the fitted {value}, which the data do \
-                     not fix: hold {it} fixed at known values, or fit fewer fields",
-                    unfixed.join(", "),
-                ));
+                out.reason[i] = Some(conditional.clone());
             }
         }
     }

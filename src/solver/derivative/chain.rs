@@ -23,6 +23,17 @@ pub(super) struct Tangent {
     pub(super) e0: f64,
 }
 
+impl Tangent {
+    /// sum_k x_k dtheta_k: the change along this tangent of what `x` gives per component of
+    /// theta (a theta-gradient, or a pole's dq and dR).
+    pub(super) fn along<T>(&self, x: &[T; THETA]) -> T
+    where
+        T: Copy + std::ops::Mul<f64, Output = T> + std::iter::Sum<T>,
+    {
+        x.iter().zip(&self.theta).map(|(&x, &d)| x * d).sum()
+    }
+}
+
 /// theta of a scenario, the components of the scaled transform before they are combined.
 pub(super) fn theta_of(
     scenario: &Scenario,

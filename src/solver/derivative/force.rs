@@ -46,7 +46,7 @@ impl Solution {
         let reduced = self.transform.b1 == self.transform.b2;
         let spring = self.transform.a == self.transform.c;
         let coefficients = Coefficients::new(&theta, reduced);
-        let poles = self
+        let mut poles: Vec<PoleDerivative> = self
             .terms
             .iter()
             .map(|term| {
@@ -75,8 +75,7 @@ impl Solution {
                     dresidue,
                 }
             })
-            .collect::<Vec<_>>();
-        let mut poles = poles;
+            .collect();
         if reduced && self.transform.b1 > 0.0 {
             // The pole q = -b of the antisymmetric derivative, on the cut (`coefficients`;
             // rigid bodies, b = 0, have no such change).
@@ -210,13 +209,8 @@ impl ForceDerivatives<'_> {
             };
             for (tangent, column) in tangents.iter().zip(&mut out) {
                 if let (Some(tangent), Some(column)) = (tangent, column) {
-                    let inner: f64 = gradient
-                        .iter()
-                        .zip(&tangent.theta)
-                        .map(|(g, d)| g * d)
-                        .sum();
                     let value = (tangent.e0 / e0 - tangent.omega / solution.omega) * jet.value
-                        + inner
+                        + tangent.along(&gradient)
                         + jet.slope * t * tangent.omega;
                     column.push(value * solution.force_scale);
                 }
@@ -261,22 +255,18 @@ impl ForceDerivatives<'_> {
         let tangents: Vec<Option<Tangent>> = parameters.iter().map(|&p| self.tangent(p)).collect();
         let live: Vec<Tangent> = tangents.iter().flatten().copied().collect();
         let p = live.len();
-        let project =
-            |d: &[f64; THETA], t: &Tangent| -> f64 { (0..THETA).map(|k| d[k] * t.theta[k]).sum() };
         // Per parameter, its weight on each cut node: contiguous, so that the sums over the
         // nodes are dot products with one buffer of decays, which vectorise.
         let cut_columns: Vec<Vec<f64>> = live
             .iter()
-            .map(|t| self.cut.iter().map(|dc| project(dc, t)).collect())
+            .map(|t| self.cut.iter().map(|dc| t.along(dc)).collect())
             .collect();
         let poles: Vec<(Vec<Complex64>, Vec<Complex64>)> = self
             .poles
             .iter()
             .map(|pole| {
                 let along = |d: &[Complex64; THETA]| -> Vec<Complex64> {
-                    live.iter()
-                        .map(|t| (0..THETA).map(|k| d[k] * t.theta[k]).sum())
-                        .collect()
+                    live.iter().map(|t| t.along(d)).collect()
                 };
                 (along(&pole.dresidue), along(&pole.dq))
             })

@@ -85,19 +85,16 @@ impl ForceDerivatives<'_> {
         let omega = solution.omega;
         let e0 = solution.force_scale * omega;
         let (t, jet, gradient) = (probe.t, probe.jet, &probe.gradient);
-        let inner = |row: &[f64; THETA]| -> f64 {
-            row.iter().zip(&tangent.theta).map(|(g, d)| g * d).sum()
-        };
         let relative = tangent.e0 / e0 - tangent.omega / omega;
         let force = solution.force_scale
-            * (relative * jet.value + inner(&gradient[0]) + jet.slope * t * tangent.omega);
-        let rate =
-            tangent.e0 * jet.slope + e0 * (inner(&gradient[1]) + jet.curvature * t * tangent.omega);
+            * (relative * jet.value + tangent.along(&gradient[0]) + jet.slope * t * tangent.omega);
+        let rate = tangent.e0 * jet.slope
+            + e0 * (tangent.along(&gradient[1]) + jet.curvature * t * tangent.omega);
         // int_0^t F = (E0 / Omega^2) H(Omega t).
         let scale = e0 / (omega * omega);
         let integral = scale
             * ((tangent.e0 / e0 - 2.0 * tangent.omega / omega) * probe.integral
-                + inner(&gradient[2])
+                + tangent.along(&gradient[2])
                 + jet.value * t * tangent.omega);
         [force, rate, integral]
     }
