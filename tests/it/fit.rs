@@ -435,8 +435,8 @@ fn worst_deviation(answer: &Value, force: &[f64]) -> f64 {
 
 /// The hard corner: skull-like shells, gamma 0.05, e0 / e_inf = 1/8, tau_eps 1e-3 s
 /// (a thousand contact durations), noise-free, the four fields fitted from each of the 16
-/// starts off by a factor 2 either way (those with e0 <= e_inf). Every fitted pulse is within
-/// 1e-7 of the peak; each converged fit has its parameters to 1e-6 and identifiable.
+/// starts off by a factor 2 either way. Every fitted pulse is within
+/// 1e-7 of the peak, converged, with its parameters to 1e-6 and identifiable.
 #[test]
 fn the_hard_corner_is_fitted_from_starts_off_by_a_factor_2() {
     let shell = |velocity: f64| {
@@ -446,7 +446,6 @@ fn the_hard_corner_is_fitted_from_starts_off_by_a_factor_2() {
     let scenario = json!({"head": shell(0.0), "impactor": shell(5.0), "contact":
         {"radius": 0.012, "e0": 6e9 / 8.0, "e_inf": 6e9, "gamma": 0.05, "tau_eps": 1e-3}});
     let (time, force, peak) = pulse(&scenario).expect("the solver answers the corner");
-    let (mut starts, mut converged) = (0, 0);
     for mask in 0..16u32 {
         let mut request = fit_request_of(&scenario, &time, &force, 1e-4 * peak, &FIELDS);
         request["measured"].as_object_mut().unwrap().remove("sigma");
@@ -454,11 +453,6 @@ fn the_hard_corner_is_fitted_from_starts_off_by_a_factor_2() {
             let truth = scenario["contact"][name].as_f64().unwrap();
             request["contact"][name] = json!(truth * if mask & (1 << i) != 0 { 2.0 } else { 0.5 });
         }
-        let c = &request["contact"];
-        if c["e0"].as_f64() > c["e_inf"].as_f64() {
-            continue;
-        }
-        starts += 1;
         let answer = fit(&request);
         assert_parameters_read_as_promised(&answer);
         let worst = worst_deviation(&answer, &force);
@@ -466,23 +460,23 @@ fn the_hard_corner_is_fitted_from_starts_off_by_a_factor_2() {
             worst <= 1e-7 * peak,
             "start {mask:04b}: worst {worst}, peak {peak}"
         );
-        if answer["converged"] == true {
-            converged += 1;
-            for p in answer["parameters"].as_array().unwrap() {
-                let truth = scenario["contact"][p["name"].as_str().unwrap()]
-                    .as_f64()
-                    .unwrap();
-                let value = p["value"].as_f64().unwrap();
-                assert!(
-                    ((value - truth) / truth).abs() <= 1e-6,
-                    "start {mask:04b}: {p}"
-                );
-                assert_eq!(p["identifiable"], true, "start {mask:04b}: {p}");
-            }
+        assert_eq!(
+            answer["converged"], true,
+            "start {mask:04b}: {}",
+            answer["termination"]
+        );
+        for p in answer["parameters"].as_array().unwrap() {
+            let truth = scenario["contact"][p["name"].as_str().unwrap()]
+                .as_f64()
+                .unwrap();
+            let value = p["value"].as_f64().unwrap();
+            assert!(
+                ((value - truth) / truth).abs() <= 1e-6,
+                "start {mask:04b}: {p}"
+            );
+            assert_eq!(p["identifiable"], true, "start {mask:04b}: {p}");
         }
     }
-    eprintln!("hard corner: {converged} of {starts} starts converged to the truth");
-    assert!(converged > 0, "no start converged");
 }
 
 #[test]

@@ -7,6 +7,13 @@ use super::search::{Evaluation, Search};
 const MAX_ITERATIONS: usize = 2000;
 /// Largest change of one search coordinate in one step.
 const MAX_STEP: f64 = 2.0;
+/// Iterations between two readings of the cost's progress.
+const STALL_WINDOW: usize = 100;
+/// A refinement whose cost falls by less than this share of itself over [`STALL_WINDOW`]
+/// iterations has stopped making progress: at a saturated corner (a logistic coordinate past
+/// 25) it can creep on like this for thousands of iterations, spending the budget that a
+/// start from the grid needs.
+const STALL_DECREASE: f64 = 1e-8;
 
 /// How one refinement ended.
 pub(super) struct Refined {
@@ -23,7 +30,19 @@ pub(super) fn refine(problem: &Search<'_>, start: Vec<f64>) -> Option<Refined> {
     let p = z.len();
     let mut lambda: Option<f64> = None;
     let mut nu = 2.0;
+    let mut checkpoint = current.cost;
     for iteration in 1..=MAX_ITERATIONS {
+        if iteration % STALL_WINDOW == 0 {
+            if checkpoint - current.cost <= STALL_DECREASE * checkpoint {
+                return Some(Refined {
+                    evaluation: current,
+                    iterations: iteration - 1,
+                    converged: true,
+                    termination: "the cost fell by less than 1e-8 of itself in 100 iterations",
+                });
+            }
+            checkpoint = current.cost;
+        }
         if let Some(termination) = problem.stop() {
             return Some(Refined {
                 evaluation: current,
