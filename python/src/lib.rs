@@ -2,26 +2,21 @@
 //! Python in process. Each function takes the bytes of a request (the JSON body of the HTTP
 //! operation; a study, its table's columns) and answers `(status, bytes)`: 200 and the exact body the
 //! operation answers, or the problem's status and its JSON. The computation runs with the GIL
-//! released; a study runs on every core through the engine's cache and solver permits.
+//! released; a study runs on `solver.max_concurrent` threads of its own, without the cache.
 //! `head_impact/__init__.py` turns these into dicts, numpy arrays, DataFrames and exceptions.
 
 #![forbid(unsafe_code)]
 
 use bytes::Bytes;
 use head_impact::config::Settings;
-use head_impact::contract::study::StudyBase;
+use head_impact::contract::study::{RowCells, StudyBase, StudyTable};
 use head_impact::contract::{Contract, Problem};
-use head_impact::engine::streamed::{StreamBounds, ANSWERS_QUEUED};
-use head_impact::engine::study as engine_study;
+use head_impact::engine::local_study;
 use head_impact::engine::{Encoding, Engine};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
-use std::convert::Infallible;
 use std::sync::OnceLock;
-
-/// Bytes of a table handed to the study's reader at a time.
-const CHUNK_BYTES: usize = 256 * 1024;
 
 /// What every call shares: the runtime and the engine, built once from the embedded defaults
 /// (and the `HEAD_IMPACT_<SECTION>__<KEY>` environment variables) on first use.
@@ -153,45 +148,28 @@ impl Column {
     }
 }
 
-/// The CSV table of `columns` under the header `names`: each number written as the shortest
+/// Row `row` of `columns`, as the CSV table of them would read: each number the shortest
 /// text that reads back as the same float64 (a NaN an empty cell, which keeps the base's
 /// value), each text as given.
-fn csv_of(names: &[String], columns: &[Column]) -> Result<Vec<u8>, Problem> {
-    let rows = columns.first().map_or(0, Column::len);
-    if columns.iter().any(|c| c.len() != rows) {
-        return Err(Problem::internal());
-    }
-    let mut out = csv::WriterBuilder::new()
-        .terminator(csv::Terminator::Any(b'\n'))
-        .from_writer(Vec::with_capacity(rows * columns.len() * 20));
+fn row_of(columns: &[Column], row: usize) -> RowCells {
     let mut numbers = ryu::Buffer::new();
-    let mut record = csv::ByteRecord::new();
-    let written = out.write_record(names).and_then(|()| {
-        for row in 0..rows {
-            record.clear();
-            for column in columns {
-                match column {
-                    Column::Numbers(x) if x[row].is_nan() => record.push_field(b""),
-                    Column::Numbers(x) => record.push_field(numbers.format(x[row]).as_bytes()),
-                    Column::Texts(t) => {
-                        record.push_field(t[row].as_deref().unwrap_or("").as_bytes())
-                    }
-                }
-            }
-            out.write_byte_record(&record)?;
-        }
-        Ok(())
-    });
-    match (written, out.into_inner()) {
-        (Ok(()), Ok(bytes)) => Ok(bytes),
-        _ => Err(Problem::internal()),
-    }
+    RowCells::Cells(
+        columns
+            .iter()
+            .map(|column| match column {
+                Column::Numbers(x) if x[row].is_nan() => String::new(),
+                Column::Numbers(x) => numbers.format(x[row]).to_owned(),
+                Column::Texts(t) => t[row].clone().unwrap_or_default(),
+            })
+            .collect(),
+    )
 }
 
 /// POST /impact/study of a table given by columns: `names` (the header) and one column a
 /// name, each the bytes of a float64 array or a list of optional texts, over `base` (the JSON
 /// of the base request; empty: none). Answers `(status, CSV table)`: the route's bytes for
-/// the CSV table of these columns.
+/// the CSV table of these columns, solved in process on `solver.max_concurrent` threads
+/// ([`local_study`]).
 #[pyfunction]
 fn study(
     py: Python<'_>,
@@ -205,39 +183,24 @@ fn study(
         .map(Column::of)
         .collect::<PyResult<Vec<_>>>()?;
     let result = py.allow_threads(|| {
-        let table = csv_of(&names, &columns)?;
-        shared
-            .runtime
-            .block_on(study_table(&shared.engine, &table, base))
+        let table = StudyTable::new(StudyBase::from_json_slice(base)?, &names)?;
+        let rows = columns.first().map_or(0, Column::len);
+        if columns.iter().any(|c| c.len() != rows) {
+            return Err(Problem::internal());
+        }
+        let mut out = table.header_line();
+        let engine = &shared.engine;
+        local_study::answer_rows(
+            &table,
+            rows,
+            &|i| row_of(&columns, i),
+            engine.contract(),
+            engine.solver_concurrency(),
+            &mut out,
+        );
+        Ok(out)
     });
     Ok(answered(py, result))
-}
-
-/// The whole answer of a study of `table` over `base`.
-async fn study_table(engine: &Engine, table: &[u8], base: &[u8]) -> Result<Vec<u8>, Problem> {
-    let base = StudyBase::from_json_slice(base)?;
-    let chunks: Vec<Result<Bytes, Infallible>> = table
-        .chunks(CHUNK_BYTES)
-        .map(|c| Ok(Bytes::copy_from_slice(c)))
-        .collect();
-    let watch = StreamBounds::none().start();
-    let opened = engine_study::open(
-        futures_util::stream::iter(chunks),
-        base,
-        engine.line_limit(),
-        &watch,
-    )
-    .await?;
-    let (answers, mut lines) = tokio::sync::mpsc::channel(ANSWERS_QUEUED);
-    let running = tokio::spawn(opened.run(engine.clone(), watch, answers));
-    let mut out = Vec::with_capacity(table.len() * 8);
-    while let Some(line) = lines.recv().await {
-        out.extend_from_slice(&line.bytes);
-    }
-    match running.await {
-        Ok(end) if end.cut.is_none() => Ok(out),
-        _ => Err(Problem::internal()),
-    }
 }
 
 /// The columns of a study's answer after its inputs: `(name, unit, meaning)` of each figure

@@ -1,22 +1,26 @@
 //! `head-impact study TABLE.csv [--base BASE.json] [-o RESULTS.csv]`: the CSV study of
 //! `POST /impact/study` without a server.
 //!
-//! The same pipeline as the HTTP route ([`head_impact::engine::study`]): the same cache, every
-//! core, the rows answered in the order they came in. Reading, solving and writing overlap,
-//! and memory stays bounded whatever the table's length. A progress bar goes to standard error
-//! when it is a terminal, as `batch` has.
+//! The rows of `POST /impact/study`, byte for byte, answered in this process
+//! ([`head_impact::engine::local_study`], without the cache) on
+//! `solver.max_concurrent` threads, in the order they came in. The table is read and split
+//! ahead on one thread and written behind on another, in blocks of at most [`BLOCK_ROWS`]
+//! rows or [`BLOCK_BYTES`] of input, so memory stays bounded whatever the table's length. A
+//! progress bar goes to standard error when it is a terminal, as `batch` has.
 
-use super::progress::{read_chunks, Progress, READ_BYTES};
-use bytes::Bytes;
+use super::progress::{Progress, READ_BYTES};
 use head_impact::config::Settings;
-use head_impact::contract::study::StudyBase;
-use head_impact::contract::Problem;
-use head_impact::engine::streamed::{StreamBounds, StreamEnd, ANSWERS_QUEUED};
-use head_impact::engine::{study, Engine};
+use head_impact::contract::study::{RowCells, StudyBase, StudyTable};
+use head_impact::contract::{Contract, Problem};
+use head_impact::domain::FieldError;
+use head_impact::engine::local_study;
+use head_impact::service::ndjson::{stream_cut, StreamCut};
+use head_impact::service::study::RowSplitter;
 use std::io::{Read, Write};
 use std::path::Path;
 use std::process::ExitCode;
-use tokio::sync::mpsc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender};
 
 /// Runs the study; the process's exit status: 0 when every row was answered (rows with a
 /// problem included), 1 on an I/O error, 2 when a file cannot be opened or the table or the
@@ -62,81 +66,162 @@ pub fn run(
             }
         },
     };
-    let runtime = match super::runtime(settings.blocking_threads()) {
-        Ok(rt) => rt,
-        Err(code) => return code,
-    };
     let progress = Progress::new(size, "rows");
-    let read_bytes = progress.read_bytes.clone();
-    let bar = progress.bar.clone();
-    let outcome = runtime.block_on(async {
-        let engine = Engine::new(settings);
-        let (chunks_in, chunks) = mpsc::channel::<std::io::Result<Bytes>>(4);
-        let reader = std::thread::spawn(move || read_chunks(input, &chunks_in, &read_bytes));
-        let chunks = Box::pin(futures_util::stream::unfold(
-            chunks,
-            |mut chunks| async move { chunks.recv().await.map(|chunk| (chunk, chunks)) },
-        ));
-        // No bounds on the command line: the run ends with its input.
-        let watch = StreamBounds::none().start();
-        let opened = study::open(chunks, base, engine.line_limit(), &watch).await;
-        let opened = match opened {
-            Ok(opened) => opened,
-            Err(problem) => return Err(problem),
-        };
-        let (answers, mut lines) = mpsc::channel(ANSWERS_QUEUED);
-        // The cache of a finished study is not taken apart answer by answer (20,000 of them
-        // take a core some 50 ms): the process is about to end and its memory goes with it.
-        std::mem::forget(engine.clone());
-        let solving = tokio::spawn(opened.run(engine, watch, answers));
-        let writer = tokio::task::spawn_blocking(move || -> std::io::Result<()> {
-            let mut out = std::io::BufWriter::with_capacity(READ_BYTES, sink);
-            let mut header = true;
-            while let Some(line) = lines.blocking_recv() {
-                out.write_all(&line.bytes)?;
-                if let Some(bar) = &bar {
-                    // Rows answered, by their line endings (a quoted line break in a cell
-                    // counts once more: the bar is a guide, the table is exact).
-                    let ends = line.bytes.iter().filter(|&&b| b == b'\n').count() as u64;
-                    bar.inc(ends.saturating_sub(u64::from(header)));
+    let (read_bytes, bar) = (progress.read_bytes.clone(), progress.bar.clone());
+    let line_limit = settings.server.body_limit_bytes;
+    // Blocks of rows are read and split ahead on a thread of their own, and written behind on
+    // another, while the solver threads answer the block between them.
+    let (blocks_in, blocks) = std::sync::mpsc::sync_channel::<std::io::Result<Vec<RowCells>>>(1);
+    let reader =
+        std::thread::spawn(move || read_blocks(input, line_limit, &read_bytes, &blocks_in));
+    let (lines_out, lines) = std::sync::mpsc::sync_channel::<Vec<u8>>(2);
+    let writer = std::thread::spawn(move || -> std::io::Result<()> {
+        let mut out = std::io::BufWriter::with_capacity(READ_BYTES, sink);
+        for block in lines {
+            out.write_all(&block)?;
+        }
+        out.flush()
+    });
+    let solved = answer_blocks(settings, base, &blocks, &lines_out, bar.as_ref());
+    drop((blocks, lines_out));
+    let written = writer.join();
+    let read = reader.join();
+    progress.finish();
+    match solved {
+        Err(problem) => refused(&problem),
+        Ok(cut) => match (cut, written, read) {
+            (None, Ok(Ok(())), Ok(Ok(()))) => ExitCode::SUCCESS,
+            (cut, written, read) => {
+                if let Ok(Err(e)) = &read {
+                    eprintln!("head-impact: cannot read {}: {e}", table.display());
                 }
-                header = false;
-                if lines.is_empty() {
-                    out.flush()?;
+                if let Ok(Err(e)) = &written {
+                    eprintln!("head-impact: cannot write the results: {e}");
+                }
+                if let Some(rows) = cut {
+                    eprintln!("head-impact: the study stopped after {rows} rows");
+                }
+                ExitCode::FAILURE
+            }
+        },
+    }
+}
+
+/// Rows at most of one block.
+const BLOCK_ROWS: usize = 4096;
+/// Input bytes at most of one block (a block ends with the chunk that passes this): with
+/// [`BLOCK_ROWS`], what bounds the memory of a run.
+const BLOCK_BYTES: usize = 4 * 1024 * 1024;
+
+/// Reads `input` and sends its rows (the header the first) in blocks; a read error ends the
+/// blocks, sent as the last one and returned.
+fn read_blocks(
+    mut input: Box<dyn Read + Send>,
+    line_limit: usize,
+    read_bytes: &AtomicU64,
+    blocks: &SyncSender<std::io::Result<Vec<RowCells>>>,
+) -> std::io::Result<()> {
+    let mut splitter = RowSplitter::new(line_limit);
+    let mut buffer = vec![0u8; READ_BYTES];
+    let (mut rows, mut bytes) = (Vec::new(), 0);
+    loop {
+        match input.read(&mut buffer) {
+            Ok(0) => {
+                splitter.finish(&mut rows);
+                let _ = blocks.send(Ok(rows));
+                return Ok(());
+            }
+            Ok(n) => {
+                read_bytes.fetch_add(n as u64, Ordering::Relaxed);
+                splitter.push(&buffer[..n], &mut rows);
+                bytes += n;
+                if rows.len() >= BLOCK_ROWS || bytes >= BLOCK_BYTES {
+                    if blocks.send(Ok(std::mem::take(&mut rows))).is_err() {
+                        return Ok(());
+                    }
+                    bytes = 0;
                 }
             }
-            out.flush()
-        });
-        let written = writer.await;
-        let end = solving.await;
-        Ok((end, written, reader))
-    });
-    progress.finish();
-    match outcome {
-        Err(problem) => refused(&problem),
-        Ok((end, written, reader)) => {
-            let read = reader.join();
-            match (end, written, read) {
-                (Ok(StreamEnd { cut: None, .. }), Ok(Ok(())), Ok(Ok(()))) => ExitCode::SUCCESS,
-                (end, written, read) => {
-                    if let Ok(Err(e)) = &read {
-                        eprintln!("head-impact: cannot read {}: {e}", table.display());
-                    }
-                    if let Ok(Err(e)) = &written {
-                        eprintln!("head-impact: cannot write the results: {e}");
-                    }
-                    if let Ok(StreamEnd {
-                        cut: Some(why),
-                        lines,
-                    }) = &end
-                    {
-                        eprintln!("head-impact: the study stopped after {lines} rows: {why:?}");
-                    }
-                    ExitCode::FAILURE
-                }
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => {
+                let _ = blocks.send(Ok(rows));
+                let _ = blocks.send(Err(std::io::Error::new(e.kind(), e.to_string())));
+                return Err(e);
             }
         }
     }
+}
+
+/// Answers the blocks as they come: the header line, then each block's rows, to `lines`.
+/// The number of rows answered if the input could not be read to its end (a last row then
+/// says from which row on nothing was answered).
+///
+/// # Errors
+/// The problem of the whole table: its header is missing or names a column that is not a
+/// field.
+fn answer_blocks(
+    settings: &Settings,
+    base: StudyBase,
+    blocks: &Receiver<std::io::Result<Vec<RowCells>>>,
+    lines: &SyncSender<Vec<u8>>,
+    bar: Option<&indicatif::ProgressBar>,
+) -> Result<Option<usize>, Problem> {
+    let contract = Contract::new(settings.request_limits());
+    let threads = settings.solver_concurrency();
+    let mut table: Option<StudyTable> = None;
+    let mut answered = 0;
+    for block in blocks {
+        let mut rows = match block {
+            Ok(rows) => rows,
+            Err(e) => {
+                let problem = stream_cut(answered, "rows", StreamCut::Unreadable(e.to_string()));
+                let mut line = Vec::new();
+                if let Some(table) = &table {
+                    table.write_row(&mut line, &RowCells::Cells(Vec::new()), Err(&problem));
+                }
+                let _ = lines.send(line);
+                return Ok(Some(answered));
+            }
+        };
+        let table = match &table {
+            Some(table) => table,
+            None if rows.is_empty() => continue,
+            None => {
+                let header = match rows.remove(0) {
+                    RowCells::Cells(cells) => cells,
+                    RowCells::Unreadable(why) => {
+                        return Err(Problem::invalid(vec![FieldError::new("header", why)]))
+                    }
+                };
+                let opened = table.insert(StudyTable::new(base.clone(), &header)?);
+                if lines.send(opened.header_line()).is_err() {
+                    return Ok(Some(answered));
+                }
+                opened
+            }
+        };
+        let mut out = Vec::with_capacity(rows.len() * 512);
+        local_study::answer_rows(
+            table,
+            rows.len(),
+            &|i| rows[i].clone(),
+            &contract,
+            threads,
+            &mut out,
+        );
+        if lines.send(out).is_err() {
+            return Ok(Some(answered));
+        }
+        answered += rows.len();
+        if let Some(bar) = bar {
+            bar.inc(rows.len() as u64);
+        }
+    }
+    if table.is_none() {
+        // No header at all: refused as the route refuses it.
+        StudyTable::new(base, &[])?;
+    }
+    Ok(None)
 }
 
 /// The problem JSON on standard error; exit status 2.

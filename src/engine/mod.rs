@@ -11,6 +11,7 @@
 //! | [`permits`] | work under the solver permits, on the blocking pool or inline; panics caught |
 //! | [`jobs`] | many `/impact` computations of one request, in chunks on every free permit |
 //! | [`impact`], [`batch`], [`streamed`], [`study`], [`sweep`], [`uncertainty`] | the operations that go through the cache |
+//! | [`local_study`] | a study's rows on threads of the process's own, no cache (command line, Python) |
 //! | [`render`] | SVG and CSV of the typed answers |
 //! | [`offload`] | large bodies parsed off the async workers |
 //! | [`metrics`], [`histogram`], [`process`] | the counters, latency histograms and `process_*` figures |
@@ -25,6 +26,7 @@ pub mod core;
 pub mod histogram;
 pub mod impact;
 pub mod jobs;
+pub mod local_study;
 pub mod metrics;
 pub mod offload;
 pub mod permits;

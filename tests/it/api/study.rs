@@ -229,15 +229,20 @@ async fn each_row_is_answered_with_its_impact_figures_in_order() {
     }
 }
 
+/// The table and a long one (10,500 rows, over two of the command line's blocks of 4096 rows,
+/// its bad rows among them) through the route and through `head-impact study`, from a file and
+/// from standard input: the same bytes.
 #[tokio::test]
 async fn the_command_line_writes_the_bytes_the_route_answers() {
     let app = spawn_app().await;
     let base = rigid_base();
-    let over_http = post_study(&app, Some(&base), TABLE)
-        .await
-        .bytes()
-        .await
-        .unwrap();
+    let mut long = String::from("impactor.velocity,contact.gamma,impactor.mass\n");
+    for k in 0..1500 {
+        let first = format!("{},0.6,5\n", 5.0 + k as f64 * 1e-4);
+        long.push_str(&first);
+        long.extend(TABLE.lines().skip(2).map(|line| format!("{line}\n")));
+    }
+    assert_eq!(long.lines().count(), 1 + 1500 * 7);
     let dir = std::env::temp_dir().join(format!("head-impact-study-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let (table, base_file, results) = (
@@ -245,39 +250,46 @@ async fn the_command_line_writes_the_bytes_the_route_answers() {
         dir.join("base.json"),
         dir.join("results.csv"),
     );
-    std::fs::write(&table, TABLE).unwrap();
     std::fs::write(&base_file, base.to_string()).unwrap();
-    let out = run(
-        &[
-            "study",
-            table.to_str().unwrap(),
-            "--base",
-            base_file.to_str().unwrap(),
-            "-o",
-            results.to_str().unwrap(),
-        ],
-        b"",
-        &[],
-    );
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(
-        out.stderr.is_empty(),
-        "no bar when stderr is not a terminal"
-    );
-    assert_eq!(std::fs::read(&results).unwrap(), over_http.to_vec());
-    // Standard input to standard output.
-    let out = run(
-        &["study", "-", "--base", base_file.to_str().unwrap()],
-        TABLE.as_bytes(),
-        &[],
-    );
-    assert_eq!(out.status.code(), Some(0));
-    assert_eq!(out.stdout, over_http.to_vec());
+    for text in [TABLE, long.as_str()] {
+        let over_http = post_study(&app, Some(&base), text)
+            .await
+            .bytes()
+            .await
+            .unwrap();
+        std::fs::write(&table, text).unwrap();
+        let out = run(
+            &[
+                "study",
+                table.to_str().unwrap(),
+                "--base",
+                base_file.to_str().unwrap(),
+                "-o",
+                results.to_str().unwrap(),
+            ],
+            b"",
+            &[],
+        );
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            out.stderr.is_empty(),
+            "no bar when stderr is not a terminal"
+        );
+        assert_eq!(std::fs::read(&results).unwrap(), over_http.to_vec());
+        // Standard input to standard output.
+        let out = run(
+            &["study", "-", "--base", base_file.to_str().unwrap()],
+            text.as_bytes(),
+            &[],
+        );
+        assert_eq!(out.status.code(), Some(0));
+        assert_eq!(out.stdout, over_http.to_vec());
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
