@@ -263,12 +263,13 @@ def study(
     if status != 200:
         _raise(status, answer)
     # The answer's own columns; the inputs are the table's, as they were.
-    figures = pd.read_csv(
-        io.BytesIO(answer),
-        usecols=[*_FIGURE_UNITS, *TRAILING_COLUMNS],
-        dtype={c: str for c in TRAILING_COLUMNS},
-        keep_default_na=False,
-        na_values={c: [""] for c in _FIGURE_UNITS},
+    values, warnings, problems = answer
+    matrix = np.frombuffer(values, dtype="<f8").reshape(len(_FIGURE_UNITS), len(table)).copy()
+    figures = pd.DataFrame(
+        {
+            **{name: matrix[i] for i, name in enumerate(_FIGURE_UNITS)},
+            **dict(zip(TRAILING_COLUMNS, (warnings, problems))),
+        }
     )
     figures.index = table.index
     result = pd.concat([table, figures], axis=1)

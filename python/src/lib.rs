@@ -11,7 +11,7 @@ use bytes::Bytes;
 use head_impact::config::Settings;
 use head_impact::contract::study::{RowCells, StudyBase, StudyTable};
 use head_impact::contract::{Contract, Problem};
-use head_impact::engine::local_study;
+use head_impact::engine::local_study::{self, FigureColumns};
 use head_impact::engine::{Encoding, Engine};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
@@ -167,40 +167,62 @@ fn row_of(columns: &[Column], row: usize) -> RowCells {
 
 /// POST /impact/study of a table given by columns: `names` (the header) and one column a
 /// name, each the bytes of a float64 array or a list of optional texts, over `base` (the JSON
-/// of the base request; empty: none). Answers `(status, CSV table)`: the route's bytes for
-/// the CSV table of these columns, solved in process on `solver.max_concurrent` threads
-/// ([`local_study`]).
+/// of the base request; empty: none), solved in process on `solver.max_concurrent` threads
+/// ([`local_study`]). Answers `(200, (figures, warnings, problems))`, the answer columns of
+/// the route's CSV table: `figures` the bytes of a float64 array of one column per figure
+/// column after the other (NaN for an empty cell), `warnings` and `problems` a text a row;
+/// or the problem's status and its JSON.
 #[pyfunction]
 fn study(
     py: Python<'_>,
     names: Vec<String>,
     columns: Vec<Bound<'_, PyAny>>,
     base: &[u8],
-) -> PyResult<(u16, Py<PyBytes>)> {
+) -> PyResult<(u16, PyObject)> {
     let shared = shared()?;
     let columns = columns
         .iter()
         .map(Column::of)
         .collect::<PyResult<Vec<_>>>()?;
-    let result = py.allow_threads(|| {
+    let result = py.allow_threads(|| -> Result<FigureColumns, Problem> {
         let table = StudyTable::new(StudyBase::from_json_slice(base)?, &names)?;
         let rows = columns.first().map_or(0, Column::len);
         if columns.iter().any(|c| c.len() != rows) {
             return Err(Problem::internal());
         }
-        let mut out = table.header_line();
         let engine = &shared.engine;
-        local_study::answer_rows(
+        let mut answered: FigureColumns = local_study::answer_rows(
             &table,
             rows,
             &|i| row_of(&columns, i),
             engine.contract(),
             engine.solver_concurrency(),
-            &mut out,
         );
-        Ok(out)
+        answered
+            .figures
+            .resize_with(table.output().figures().len(), Vec::new);
+        Ok(answered)
     });
-    Ok(answered(py, result))
+    match result {
+        Ok(answered) => {
+            let values: Vec<u8> = answered
+                .figures
+                .iter()
+                .flatten()
+                .flat_map(|x| x.to_le_bytes())
+                .collect();
+            let columns = (
+                PyBytes::new(py, &values),
+                answered.warnings,
+                answered.problems,
+            );
+            Ok((200, columns.into_pyobject(py)?.into_any().unbind()))
+        }
+        Err(problem) => Ok((
+            problem.status,
+            PyBytes::new(py, &problem.to_json()).into_any().unbind(),
+        )),
+    }
 }
 
 /// The columns of a study's answer after its inputs: `(name, unit, meaning)` of each figure

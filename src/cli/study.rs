@@ -200,15 +200,8 @@ fn answer_blocks(
                 opened
             }
         };
-        let mut out = Vec::with_capacity(rows.len() * 512);
-        local_study::answer_rows(
-            table,
-            rows.len(),
-            &|i| rows[i].clone(),
-            &contract,
-            threads,
-            &mut out,
-        );
+        let out: Vec<u8> =
+            local_study::answer_rows(table, rows.len(), &|i| rows[i].clone(), &contract, threads);
         if lines.send(out).is_err() {
             return Ok(Some(answered));
         }

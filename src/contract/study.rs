@@ -305,6 +305,11 @@ impl FigureTable {
         }
     }
 
+    /// The figure columns, in order.
+    pub fn figures(&self) -> &[FigureColumn] {
+        &self.figures
+    }
+
     /// The header line: the input names, the figure columns, `warnings`, `problem`.
     pub fn header_line(&self) -> Vec<u8> {
         let mut out = csv::WriterBuilder::new().from_writer(Vec::new());
@@ -343,16 +348,7 @@ impl FigureTable {
                         None => record.push_field(b""),
                     }
                 }
-                // The codes as the JSON answer names them (serde's names, not a second list).
-                let codes: Vec<String> = answer
-                    .warnings
-                    .iter()
-                    .filter_map(|w| match serde_json::to_value(w.code) {
-                        Ok(Value::String(code)) => Some(code),
-                        _ => None,
-                    })
-                    .collect();
-                record.push_field(codes.join(" ").as_bytes());
+                record.push_field(warning_codes(answer).as_bytes());
                 record.push_field(b"");
             }
             Err(problem) => {
@@ -496,6 +492,11 @@ impl StudyTable {
         &self.columns
     }
 
+    /// The columns of its answer.
+    pub fn output(&self) -> &FigureTable {
+        &self.output
+    }
+
     /// The /impact computation of one row, or the problem `POST /impact` would answer for it
     /// (a cell that is not a finite number names its column).
     ///
@@ -589,6 +590,20 @@ impl StudyTable {
         };
         self.output.write_row(out, &cells, answer);
     }
+}
+
+/// The `warnings` cell of a solved row: the answer's warning codes as the JSON answer names
+/// them (serde's names, not a second list), separated by spaces.
+pub fn warning_codes(answer: &ImpactResponse) -> String {
+    let codes: Vec<String> = answer
+        .warnings
+        .iter()
+        .filter_map(|w| match serde_json::to_value(w.code) {
+            Ok(Value::String(code)) => Some(code),
+            _ => None,
+        })
+        .collect();
+    codes.join(" ")
 }
 
 /// The `problem` cell of a problem: its title, then `field: message` of each field error

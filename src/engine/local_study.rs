@@ -12,7 +12,7 @@
 //! rows ([`StudyTable::write_row`]).
 
 use crate::contract::answer::ImpactResponse;
-use crate::contract::study::{RowCells, StudyTable};
+use crate::contract::study::{problem_cell, warning_codes, RowCells, StudyTable};
 use crate::contract::{Contract, Problem};
 use crate::domain::ImpactCase;
 use crate::service::impact;
@@ -21,22 +21,93 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// Rows a thread takes at a time.
 const STRIDE: usize = 64;
 
-/// Appends the CSV lines of the `count` data rows of `table` that `row` gives (row `i` by
-/// `row(i)`, each asked for once) to `out`, in order, answered on `threads` threads (at
-/// least one). A row that is invalid or that the solver refuses has its `problem`, as
-/// `POST /impact/study` answers it; a solve that panics answers an internal problem for its
-/// row.
-pub fn answer_rows(
+/// Where answered rows go, in order: CSV lines (`Vec<u8>`) or [`FigureColumns`].
+pub trait AnsweredRows: Default + Send {
+    /// Adds one row: its cells, and its answer or problem.
+    fn add(
+        &mut self,
+        table: &StudyTable,
+        cells: &RowCells,
+        answer: Result<&ImpactResponse, &Problem>,
+    );
+    /// Adds the rows of `later` after these.
+    fn append(&mut self, later: Self);
+}
+
+impl AnsweredRows for Vec<u8> {
+    fn add(
+        &mut self,
+        table: &StudyTable,
+        cells: &RowCells,
+        answer: Result<&ImpactResponse, &Problem>,
+    ) {
+        table.write_row(self, cells, answer);
+    }
+    fn append(&mut self, later: Self) {
+        self.extend_from_slice(&later);
+    }
+}
+
+/// The answer columns of rows (those after the inputs), a vector each: the figures (NaN where
+/// a row has none), `warnings` and `problem` as the CSV cells read.
+#[derive(Debug, Default)]
+pub struct FigureColumns {
+    /// One column per [`crate::contract::study::FigureTable::figures`], in order.
+    pub figures: Vec<Vec<f64>>,
+    pub warnings: Vec<String>,
+    pub problems: Vec<String>,
+}
+
+impl AnsweredRows for FigureColumns {
+    fn add(
+        &mut self,
+        table: &StudyTable,
+        _cells: &RowCells,
+        answer: Result<&ImpactResponse, &Problem>,
+    ) {
+        let figures = table.output().figures();
+        self.figures.resize_with(figures.len(), Vec::new);
+        for (column, figure) in self.figures.iter_mut().zip(figures) {
+            let value = answer.ok().and_then(|a| figure.value(a));
+            column.push(value.unwrap_or(f64::NAN));
+        }
+        match answer {
+            Ok(answer) => {
+                self.warnings.push(warning_codes(answer));
+                self.problems.push(String::new());
+            }
+            Err(problem) => {
+                self.warnings.push(String::new());
+                self.problems.push(problem_cell(problem));
+            }
+        }
+    }
+    fn append(&mut self, later: Self) {
+        if self.figures.len() < later.figures.len() {
+            self.figures.resize_with(later.figures.len(), Vec::new);
+        }
+        for (column, more) in self.figures.iter_mut().zip(later.figures) {
+            column.extend(more);
+        }
+        self.warnings.extend(later.warnings);
+        self.problems.extend(later.problems);
+    }
+}
+
+/// The answers of the `count` data rows of `table` that `row` gives (row `i` by `row(i)`,
+/// each asked for once), in order, solved on `threads` threads (at least one). A row that is
+/// invalid or that the solver refuses has its `problem`, as `POST /impact/study` answers it;
+/// a solve that panics answers an internal problem for its row.
+pub fn answer_rows<R: AnsweredRows>(
     table: &StudyTable,
     count: usize,
     row: &(dyn Fn(usize) -> RowCells + Sync),
     contract: &Contract,
     threads: usize,
-    out: &mut Vec<u8>,
-) {
+) -> R {
     let strides = count.div_ceil(STRIDE);
     let next = AtomicUsize::new(0);
-    let mut parts: Vec<(usize, Vec<u8>)> = std::thread::scope(|scope| {
+    let mut parts: Vec<(usize, R)> = std::thread::scope(|scope| {
         let workers: Vec<_> = (0..threads.clamp(1, strides.max(1)))
             .map(|_| {
                 let next = &next;
@@ -47,16 +118,15 @@ pub fn answer_rows(
                         if stride >= strides {
                             return done;
                         }
-                        let rows = stride * STRIDE..((stride + 1) * STRIDE).min(count);
-                        let mut lines = Vec::with_capacity(rows.len() * 512);
-                        for i in rows {
+                        let mut rows = R::default();
+                        for i in stride * STRIDE..((stride + 1) * STRIDE).min(count) {
                             let cells = row(i);
                             let answer = table
                                 .row(&cells, &contract.validator)
                                 .and_then(|case| solve(&case));
-                            table.write_row(&mut lines, &cells, answer.as_ref());
+                            rows.add(table, &cells, answer.as_ref());
                         }
-                        done.push((stride, lines));
+                        done.push((stride, rows));
                     }
                 })
             })
@@ -67,9 +137,11 @@ pub fn answer_rows(
             .collect()
     });
     parts.sort_unstable_by_key(|(stride, _)| *stride);
-    for (_, lines) in parts {
-        out.extend_from_slice(&lines);
+    let mut all = R::default();
+    for (_, rows) in parts {
+        all.append(rows);
     }
+    all
 }
 
 /// One computation's answer, or the problem `POST /impact` answers for it.
