@@ -77,18 +77,27 @@ fn cases(text: &str, contract: &Contract) -> Vec<ImpactCase> {
         .collect()
 }
 
-/// The summary answers of `cases` on `threads` threads; how many were solved.
+/// The summary answers of `cases` on `threads` threads, each taking 64 cases at a time (as
+/// `engine::local_study` does: a static split leaves a core idle whenever the VM slows one
+/// thread down); how many were solved.
 fn reference(cases: &[ImpactCase], threads: usize) -> usize {
-    let per_thread = cases.len().div_ceil(threads);
+    let next = std::sync::atomic::AtomicUsize::new(0);
     std::thread::scope(|scope| {
-        let workers: Vec<_> = cases
-            .chunks(per_thread)
-            .map(|chunk| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                let next = &next;
                 scope.spawn(move || {
-                    chunk
-                        .iter()
-                        .filter(|case| head_impact::service::impact(case).is_ok())
-                        .count()
+                    let mut solved = 0;
+                    loop {
+                        let start = next.fetch_add(64, std::sync::atomic::Ordering::Relaxed);
+                        if start >= cases.len() {
+                            return solved;
+                        }
+                        solved += cases[start..(start + 64).min(cases.len())]
+                            .iter()
+                            .filter(|case| head_impact::service::impact(case).is_ok())
+                            .count();
+                    }
                 })
             })
             .collect();
