@@ -10,7 +10,8 @@
 //! at most that many groups in memory. A client that stops reading stops the solving, then the
 //! reading of its body, as a streamed batch does; the bounds (timeout, idle timeout) are the
 //! same, and a study cut short ends with a row whose `problem` says from which row on nothing
-//! was answered. `head-impact study` runs the same pipeline on a file, with no bounds.
+//! was answered. `head-impact study` and the Python module answer their rows without the server's
+//! permits and cache ([`super::local_study`]).
 
 use super::core::Engine;
 use super::jobs::{solve_jobs, ItemAnswer};
