@@ -2,11 +2,11 @@
 //! `POST /impact/study` without a server.
 //!
 //! The rows of `POST /impact/study`, byte for byte, answered in this process
-//! ([`head_impact::engine::local_study`], without the cache) on
-//! `solver.max_concurrent` threads, in the order they came in. The table is read and split
-//! ahead on one thread and written behind on another, in blocks of at most [`BLOCK_ROWS`]
-//! rows or [`BLOCK_BYTES`] of input, so memory stays bounded whatever the table's length. A
-//! progress bar goes to standard error when it is a terminal, as `batch` has.
+//! ([`head_impact::engine::local_study`], without the cache) on `solver.max_concurrent`
+//! threads, in the order they came in. The table is read and split ahead on one thread and
+//! written behind on another, in blocks of about [`BLOCK_ROWS`] rows and at most
+//! [`BLOCK_BYTES`] of input (and one chunk more), so memory stays bounded whatever the table's
+//! length. A progress bar goes to standard error when it is a terminal, as `batch` has.
 
 use super::progress::{Progress, READ_BYTES};
 use head_impact::config::Settings;
@@ -107,10 +107,10 @@ pub fn run(
     }
 }
 
-/// Rows at most of one block.
+/// A block ends with the chunk read ([`READ_BYTES`]) that brings it to this many rows, or to
+/// [`BLOCK_BYTES`] of input.
 const BLOCK_ROWS: usize = 4096;
-/// Input bytes at most of one block (a block ends with the chunk that passes this): with
-/// [`BLOCK_ROWS`], what bounds the memory of a run.
+/// Input bytes of a block, at most this and one chunk more: what bounds a run's memory.
 const BLOCK_BYTES: usize = 4 * 1024 * 1024;
 
 /// Reads `input` and sends its rows (the header the first) in blocks; a read error ends the
