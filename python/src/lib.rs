@@ -191,17 +191,13 @@ fn study(
             return Err(Problem::internal());
         }
         let engine = &shared.engine;
-        let mut answered: FigureColumns = local_study::answer_rows(
+        Ok(local_study::answer_rows(
             &table,
             rows,
             &|i| row_of(&columns, i),
             engine.contract(),
             engine.solver_concurrency(),
-        );
-        answered
-            .figures
-            .resize_with(table.output().figures().len(), Vec::new);
-        Ok(answered)
+        ))
     });
     match result {
         Ok(answered) => {

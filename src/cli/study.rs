@@ -12,7 +12,6 @@ use super::progress::{Progress, READ_BYTES};
 use head_impact::config::Settings;
 use head_impact::contract::study::{RowCells, StudyBase, StudyTable};
 use head_impact::contract::{Contract, Problem};
-use head_impact::domain::FieldError;
 use head_impact::engine::local_study;
 use head_impact::service::ndjson::{stream_cut, StreamCut};
 use head_impact::service::study::RowSplitter;
@@ -187,13 +186,8 @@ fn answer_blocks(
             Some(table) => table,
             None if rows.is_empty() => continue,
             None => {
-                let header = match rows.remove(0) {
-                    RowCells::Cells(cells) => cells,
-                    RowCells::Unreadable(why) => {
-                        return Err(Problem::invalid(vec![FieldError::new("header", why)]))
-                    }
-                };
-                let opened = table.insert(StudyTable::new(base.clone(), &header)?);
+                let opened = table.insert(StudyTable::of_header_row(base.clone(), rows.first())?);
+                rows.remove(0);
                 if lines.send(opened.header_line()).is_err() {
                     return Ok(Some(answered));
                 }
@@ -212,7 +206,7 @@ fn answer_blocks(
     }
     if table.is_none() {
         // No header at all: refused as the route refuses it.
-        StudyTable::new(base, &[])?;
+        StudyTable::of_header_row(base, None)?;
     }
     Ok(None)
 }

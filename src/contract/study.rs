@@ -442,6 +442,22 @@ impl Clone for StudyTable {
 }
 
 impl StudyTable {
+    /// The table whose header is the first row read, `header` (`None`: the input had no row),
+    /// over `base`.
+    ///
+    /// # Errors
+    /// As [`Self::new`]; a header row that cannot be read is a 422 naming the `header`.
+    pub fn of_header_row(base: StudyBase, header: Option<&RowCells>) -> Result<Self, Problem> {
+        match header {
+            Some(RowCells::Cells(cells)) => Self::new(base, cells),
+            Some(RowCells::Unreadable(why)) => Err(Problem::invalid(vec![FieldError::new(
+                "header",
+                why.clone(),
+            )])),
+            None => Self::new(base, &[]),
+        }
+    }
+
     /// The table of `header` over `base`.
     ///
     /// # Errors

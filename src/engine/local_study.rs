@@ -22,7 +22,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 const STRIDE: usize = 64;
 
 /// Where answered rows go, in order: CSV lines (`Vec<u8>`) or [`FigureColumns`].
-pub trait AnsweredRows: Default + Send {
+pub trait AnsweredRows: Send {
+    /// No rows yet, of `table`'s answer columns.
+    fn empty(table: &StudyTable) -> Self;
     /// Adds one row: its cells, and its answer or problem.
     fn add(
         &mut self,
@@ -35,6 +37,9 @@ pub trait AnsweredRows: Default + Send {
 }
 
 impl AnsweredRows for Vec<u8> {
+    fn empty(_table: &StudyTable) -> Self {
+        Vec::new()
+    }
     fn add(
         &mut self,
         table: &StudyTable,
@@ -50,7 +55,7 @@ impl AnsweredRows for Vec<u8> {
 
 /// The answer columns of rows (those after the inputs), a vector each: the figures (NaN where
 /// a row has none), `warnings` and `problem` as the CSV cells read.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct FigureColumns {
     /// One column per [`crate::contract::study::FigureTable::figures`], in order.
     pub figures: Vec<Vec<f64>>,
@@ -59,15 +64,20 @@ pub struct FigureColumns {
 }
 
 impl AnsweredRows for FigureColumns {
+    fn empty(table: &StudyTable) -> Self {
+        Self {
+            figures: vec![Vec::new(); table.output().figures().len()],
+            warnings: Vec::new(),
+            problems: Vec::new(),
+        }
+    }
     fn add(
         &mut self,
         table: &StudyTable,
         _cells: &RowCells,
         answer: Result<&ImpactResponse, &Problem>,
     ) {
-        let figures = table.output().figures();
-        self.figures.resize_with(figures.len(), Vec::new);
-        for (column, figure) in self.figures.iter_mut().zip(figures) {
+        for (column, figure) in self.figures.iter_mut().zip(table.output().figures()) {
             let value = answer.ok().and_then(|a| figure.value(a));
             column.push(value.unwrap_or(f64::NAN));
         }
@@ -83,9 +93,6 @@ impl AnsweredRows for FigureColumns {
         }
     }
     fn append(&mut self, later: Self) {
-        if self.figures.len() < later.figures.len() {
-            self.figures.resize_with(later.figures.len(), Vec::new);
-        }
         for (column, more) in self.figures.iter_mut().zip(later.figures) {
             column.extend(more);
         }
@@ -118,7 +125,7 @@ pub fn answer_rows<R: AnsweredRows>(
                         if stride >= strides {
                             return done;
                         }
-                        let mut rows = R::default();
+                        let mut rows = R::empty(table);
                         for i in stride * STRIDE..((stride + 1) * STRIDE).min(count) {
                             let cells = row(i);
                             let answer = table
@@ -137,7 +144,7 @@ pub fn answer_rows<R: AnsweredRows>(
             .collect()
     });
     parts.sort_unstable_by_key(|(stride, _)| *stride);
-    let mut all = R::default();
+    let mut all = R::empty(table);
     for (_, rows) in parts {
         all.append(rows);
     }

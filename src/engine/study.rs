@@ -10,8 +10,8 @@
 //! at most that many groups in memory. A client that stops reading stops the solving, then the
 //! reading of its body, as a streamed batch does; the bounds (timeout, idle timeout) are the
 //! same, and a study cut short ends with a row whose `problem` says from which row on nothing
-//! was answered. `head-impact study` and the Python module answer their rows without the server's
-//! permits and cache ([`super::local_study`]).
+//! was answered. `head-impact study` and the Python module answer their rows without the
+//! server's permits and cache ([`super::local_study`]).
 
 use super::core::Engine;
 use super::jobs::{solve_jobs, ItemAnswer};
@@ -79,17 +79,7 @@ where
             Err(why) => return Err(stream_cut(0, "rows", why)),
         }
     }
-    let header = match rows.first() {
-        Some(RowCells::Cells(cells)) => cells.clone(),
-        Some(RowCells::Unreadable(why)) => {
-            return Err(Problem::invalid(vec![crate::domain::FieldError::new(
-                "header",
-                why.clone(),
-            )]))
-        }
-        None => Vec::new(),
-    };
-    let table = StudyTable::new(base, &header)?;
+    let table = StudyTable::of_header_row(base, rows.first())?;
     rows.remove(0);
     Ok(OpenStudy {
         table: Arc::new(table),

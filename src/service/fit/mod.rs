@@ -30,9 +30,10 @@
 //! best start, unless a sigma was given and the end point's chi-square is below its 0.999
 //! quantile: then the end point explains the data to within their noise, and is the answer (a
 //! parameter the data cannot fix runs off to its bound, which `identifiable` reports). A fit
-//! evaluates the residuals and Jacobian at most [`MAX_EVALUATIONS`] times over all its starts; when that is spent, or the fit's deadline
-//! (its [`crate::service::cancel::Cancel`]'s, less three of its slowest evaluations) is near,
-//! the best point so far is the answer with `converged: false`.
+//! evaluates the residuals and Jacobian at most [`MAX_EVALUATIONS`] times over all its starts;
+//! when that is spent, or the fit's deadline (its [`crate::service::cancel::Cancel`]'s, less
+//! three of its slowest evaluations) is near, the best point so far is the answer with
+//! `converged: false`.
 //!
 //! # Uncertainty
 //!

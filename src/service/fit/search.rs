@@ -11,8 +11,8 @@ use nalgebra::{DMatrix, DVector};
 use std::time::{Duration, Instant};
 
 /// Evaluations (residuals and Jacobian) of one fit's search at most, over all its starts; its
-/// profile intervals take at most [`super::profile::PROFILE_BUDGET`] more. The bound on a fit's time: each evaluation is
-/// one solve and one pass over the measured times.
+/// profile intervals take at most [`super::profile::PROFILE_BUDGET`] more. The bound on a
+/// fit's time: each evaluation is one solve and one pass over the measured times.
 pub const MAX_EVALUATIONS: usize = 3000;
 
 /// The search stops this many of its slowest evaluations before its deadline: what is left
