@@ -10,6 +10,8 @@
 //! requests, the work each uncached POST /impact does besides HTTP and JSON, on CONNECTIONS
 //! threads at once (1: the other cores idle; one a core: every core busy, as in a loaded
 //! server).
+//! A scenario named with `-summary` (`cached-summary`, `distinct-summary`, `batch-summary`,
+//! `inprocess-summary`) sends the same requests with `"history": false`: summary answers.
 //! Prints one Markdown table row: scenario, requests/s (items/s for batch), p50 and p99
 //! latency (ms), errors; then a line `completed N` (requests, or batch items).
 
@@ -20,10 +22,15 @@ use std::time::{Duration, Instant, SystemTime};
 
 const CASE: &str = include_str!("../tests/data/impact_cases.json");
 
-fn body_template() -> String {
+/// The first reference case's request with its impactor velocity left as `"VELOCITY"`, and
+/// `"history": false` when `summary`.
+fn body_template(summary: bool) -> String {
     let reference: serde_json::Value = serde_json::from_str(CASE).unwrap();
     let mut request = reference["cases"][0]["request"].clone();
     request["impactor"]["velocity"] = serde_json::json!("VELOCITY");
+    if summary {
+        request["history"] = serde_json::json!(false);
+    }
     request.to_string()
 }
 
@@ -31,16 +38,19 @@ fn body_template() -> String {
 async fn main() {
     let args: Vec<String> = std::env::args().collect();
     if args.len() != 5 {
-        eprintln!("usage: load_bench URL health|cached|distinct SECONDS CONNECTIONS");
+        eprintln!("usage: load_bench URL health|cached|distinct|batch|inprocess[-summary] SECONDS CONNECTIONS");
         std::process::exit(2);
     }
     let base = args[1].trim_end_matches('/').to_owned();
-    let scenario = args[2].clone();
+    let (scenario, summary) = match args[2].strip_suffix("-summary") {
+        Some(scenario) => (scenario.to_owned(), true),
+        None => (args[2].clone(), false),
+    };
     let seconds: f64 = args[3].parse().expect("SECONDS");
     let connections: usize = args[4].parse().expect("CONNECTIONS");
-    let template = Arc::new(body_template());
+    let template = Arc::new(body_template(summary));
     if scenario == "inprocess" {
-        in_process(&template, seconds, connections.max(1));
+        in_process(&args[2], &template, seconds, connections.max(1));
         return;
     }
     let cached_body = Arc::new(template.replace("\"VELOCITY\"", "3.0"));
@@ -129,7 +139,8 @@ async fn main() {
     let per_request = if scenario == "batch" { BATCH_ITEMS } else { 1 };
     let completed = latencies.len() as u64 * per_request;
     report(&format!(
-        "| {scenario} | {:.0} | {:.3} | {:.3} | {} |\ncompleted {completed}\n",
+        "| {} | {:.0} | {:.3} | {:.3} | {} |\ncompleted {completed}\n",
+        args[2],
         completed as f64 / elapsed,
         quantile(0.50),
         quantile(0.99),
@@ -147,8 +158,8 @@ fn report(lines: &str) {
 /// Items of one `batch` request.
 const BATCH_ITEMS: u64 = 400;
 
-/// `inprocess`: service::impact on distinct requests for SECONDS, one thread.
-fn in_process(template: &str, seconds: f64, threads: usize) {
+/// `inprocess`: service::impact on distinct requests for SECONDS, on `threads` threads.
+fn in_process(name: &str, template: &str, seconds: f64, threads: usize) {
     use head_impact::contract::{Contract, ImpactRequest, Limits};
     let contract = Contract::new(Limits::default());
     let cases: Vec<_> = (0..1000)
@@ -188,7 +199,8 @@ fn in_process(template: &str, seconds: f64, threads: usize) {
     latencies.sort_unstable();
     let at = |q: f64| latencies[((latencies.len() - 1) as f64 * q).round() as usize] as f64 / 1e6;
     report(&format!(
-        "| inprocess | {:.0} | {:.3} | {:.3} | 0 |\ncompleted {}\n",
+        "| {} | {:.0} | {:.3} | {:.3} | 0 |\ncompleted {}\n",
+        name,
         latencies.len() as f64 / elapsed,
         at(0.5),
         at(0.99),

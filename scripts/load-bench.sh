@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Load benchmark of the service on loopback, bounded in time (about 3 x SECONDS + build).
+# Load benchmark of the service on loopback, bounded in time (about 11 x SECONDS + build).
 #
 #   scripts/load-bench.sh [SECONDS] [CONNECTIONS]      (defaults: 10 s per scenario, 32)
 #
@@ -10,12 +10,12 @@
 #   cached    POST /impact with one body (every request after the first is a cache hit)
 #   distinct  POST /impact with a new parameter set per request (cache misses: one solve each)
 #   batch     POST /impact/batch with 400 distinct items a request
-# then the ratios to /health, and the server's own CPU time (utime + stime of its process,
-# from /proc/PID/stat) per uncached request and per batch item, against the median time of
-# the same computation in-process (`inprocess`: service::impact, no HTTP/JSON), timed on one
-# thread (the issue's measure) and on one thread a core at once (every core busy, as inside
-# the loaded server; on this shared VM busy cores slow each other's solves by 1.0 to 1.5x),
-# as ratios and as the absolute CPU beyond the computation.
+# each of the last three also as `-summary` (the same requests with "history": false); then
+# the cached rates against /health, and the server's own CPU time (utime + stime of its
+# process, from /proc/PID/stat) per uncached request and per batch item, against the median
+# time of the same computation in-process (`inprocess`, `inprocess-summary`: service::impact,
+# no HTTP/JSON), timed on one thread (the issue's measure) and on one thread a core at once
+# (every core busy, as inside the loaded server), as ratios and as the CPU beyond it.
 # The same closed-loop generator drives all three, so the ratios compare like with like.
 # If `oha` is on PATH (cargo install oha --locked), it also measures health and cached.
 set -euo pipefail
@@ -43,40 +43,47 @@ server_cpu() {
   awk -v tick="$(getconf CLK_TCK)" '{sub(/^.*\) /, ""); print ($12 + $13) / tick}' "/proc/$server/stat"
 }
 rows=()
-declare -A cpu_per
-for scenario in health cached distinct batch; do
+declare -A cpu_per rate_of
+# A `-summary` scenario sends the same requests with "history": false (summary answers).
+for scenario in health cached cached-summary distinct distinct-summary batch batch-summary; do
   before=$(server_cpu)
   out=$("$bench_bin" "$url" "$scenario" "$seconds" "$connections")
   after=$(server_cpu)
   row=$(head -1 <<<"$out")
   completed=$(awk '/^completed/ {print $2}' <<<"$out")
   cpu_per[$scenario]=$(awk -v a="$after" -v b="$before" -v n="$completed" 'BEGIN {printf "%.1f", (a - b) / n * 1e6}')
-  rows+=("$row")
+  rate_of[$scenario]=$(awk -F'|' '{gsub(/ /,"",$3); print $3}' <<<"$row")
   echo "$row"
 done
-inprocess=$("$bench_bin" "$url" inprocess "$seconds" 1 | head -1)
-echo "$inprocess"
-inprocess_busy=$("$bench_bin" "$url" inprocess "$seconds" "$(nproc)" | head -1)
-echo "${inprocess_busy/inprocess/inprocess, $(nproc) threads}"
-rate() { echo "$1" | awk -F'|' '{gsub(/ /,"",$3); print $3}'; }
-h=$(rate "${rows[0]}"); c=$(rate "${rows[1]}"); d=$(rate "${rows[2]}")
+# The in-process computation's median time (us) per request: one thread, then one a core.
+declare -A alone busy
+for kind in inprocess inprocess-summary; do
+  row=$("$bench_bin" "$url" "$kind" "$seconds" 1 | head -1)
+  echo "$row"
+  alone[$kind]=$(awk -F'|' '{gsub(/ /,"",$4); print $4 * 1000}' <<<"$row")
+  row=$("$bench_bin" "$url" "$kind" "$seconds" "$(nproc)" | head -1)
+  echo "${row/$kind/$kind, $(nproc) threads}"
+  busy[$kind]=$(awk -F'|' '{gsub(/ /,"",$4); print $4 * 1000}' <<<"$row")
+done
 echo
-awk -v h="$h" -v c="$c" -v d="$d" 'BEGIN {
-  printf "cached / health   = %.2f (target >= 0.70) %s\n", c/h, (c/h >= 0.70 ? "ok" : "MISSED");
-  # The 0.30 the service issue asked for here contradicted itself on two cores; issue 13
-  # replaced it with the CPU against the computation, printed below.
-  printf "distinct / health = %.2f (no target: see the CPU per request below)\n", d/h;
+awk -v h="${rate_of[health]}" -v c="${rate_of[cached]}" -v s="${rate_of[cached-summary]}" 'BEGIN {
+  printf "cached / health         = %.2f (target >= 0.80) %s\n", c/h, (c/h >= 0.80 ? "ok" : "MISSED");
+  printf "cached summary / health = %.2f (target >= 0.90) %s\n", s/h, (s/h >= 0.90 ? "ok" : "MISSED");
 }'
-p50_us=$(echo "$inprocess" | awk -F'|' '{gsub(/ /,"",$4); print $4 * 1000}')
-busy_us=$(echo "$inprocess_busy" | awk -F'|' '{gsub(/ /,"",$4); print $4 * 1000}')
 echo
-awk -v d="${cpu_per[distinct]}" -v b="${cpu_per[batch]}" -v p="$p50_us" -v q="$busy_us" 'BEGIN {
-  printf "server CPU per uncached POST /impact = %.1f us = %.2f x in-process impact (%.1f us median, one thread; target <= 1.5), %.2f x with every core busy (%.1f us)\n", d, d/p, p, d/q, q;
-  printf "server CPU per batch item            = %.1f us = %.2f x in-process impact (target <= 1.3), %.2f x with every core busy\n", b, b/p, b/q;
-  # The cost beyond the computation as an absolute figure: a ratio to the computation rises
-  # whenever the computation gets faster (docs/performance.md, "HTTP load").
-  printf "server CPU beyond the in-process impact (one thread) = %.1f us per uncached POST /impact, %.1f us per batch item\n", d - p, b - p;
-}'
+# Server CPU per request or item against the in-process computation of the same answer. The
+# summary targets are issue 32's; the full answers have none (docs/performance.md, "HTTP load").
+cpu_line() {
+  awk -v name="$1" -v d="${cpu_per[$2]}" -v p="${alone[$3]}" -v q="${busy[$3]}" -v t="$4" 'BEGIN {
+    target = (t == "" ? "no target" : "target <= " t);
+    verdict = (t == "" ? "" : (d / p <= t ? " ok" : " MISSED"));
+    printf "server CPU per %-28s = %6.1f us = %.2f x %s (%.1f us, one thread; %s)%s, %.2f x with every core busy (%.1f us); %.1f us beyond it\n", name, d, d/p, "in-process", p, target, verdict, d/q, q, d - p;
+  }'
+}
+cpu_line "uncached POST /impact" distinct inprocess ""
+cpu_line "batch item" batch inprocess ""
+cpu_line "uncached summary POST /impact" distinct-summary inprocess-summary 2.0
+cpu_line "summary batch item" batch-summary inprocess-summary 1.3
 
 if command -v oha >/dev/null 2>&1; then
   echo

@@ -2,7 +2,7 @@
 (target/study-20000.csv over target/study-base.json): `head_impact.study` in one process (the
 result DataFrame built included; the input DataFrame read beforehand), and the same table on a
 Dask LocalCluster of one and of two worker processes, each worker on one core
-(HEAD_IMPACT_SOLVER__MAX_CONCURRENT=1). Prints one JSON line of medians (s). Run by
+(HEAD_IMPACT_SOLVER__MAX_CONCURRENT=1), their runs alternating. Prints one JSON line of medians (s). Run by
 benches/study/run.sh."""
 
 import json
@@ -58,24 +58,50 @@ def main():
 
     single = solve(table)
     meta = single.iloc[:0]
-    for workers in (1, 2):
-        with distributed.LocalCluster(
+
+    def cluster(workers):
+        return distributed.LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
             processes=True,
             dashboard_address=None,
             env={"HEAD_IMPACT_SOLVER__MAX_CONCURRENT": "1"},
-        ) as cluster, distributed.Client(cluster) as client:
+        )
+
+    # Both clusters stay up and their runs alternate, so that the machine's drift over the
+    # minutes of the bench falls on both alike (the idle cluster's processes only wait).
+    with cluster(1) as one, cluster(2) as two, distributed.Client(
+        one
+    ) as client_1, distributed.Client(two) as client_2:
+        clients = {1: client_1, 2: client_2}
+        for workers, client in clients.items():
             client.wait_for_workers(workers)
             client.run(lambda: head_impact.study([{"impactor.velocity": 5.0}], base=base))
 
-            def run(rows):
-                frame = dd.from_pandas(rows, npartitions=8)
-                return frame.map_partitions(solve, meta=meta).compute()
+        def run(rows, workers):
+            # Four partitions: two a worker on two workers, one cluster's balance and the
+            # fewest tasks (4 gave 0.88 s, 8 gave 0.95 s and 16 gave 1.07 s on two workers).
+            frame = dd.from_pandas(rows, npartitions=4)
+            return frame.map_partitions(solve, meta=meta).compute(scheduler=clients[workers])
 
-            figures[f"dask_{workers}"], figures[f"dask_{workers}_runs"] = median_time(run, RUNS)
+        # One untimed run on each: a worker's first table loads the modules it runs (the
+        # first timed run took 1.3 to 1.7 times the next ones without it).
+        for workers in (1, 2):
+            run(table, workers)
+        times = {1: [], 2: []}
+        for _ in range(RUNS):
+            for workers in (1, 2):
+                counter[0] += 1
+                rows = variant(counter[0])
+                started = time.perf_counter()
+                run(rows, workers)
+                times[workers].append(time.perf_counter() - started)
+        for workers in (1, 2):
+            figures[f"dask_{workers}"] = statistics.median(times[workers])
+            figures[f"dask_{workers}_runs"] = times[workers]
             # The cluster's rows are the single process's.
-            pd.testing.assert_frame_equal(run(table).sort_index(), single, check_exact=True)
+            answered = run(table, workers).sort_index()
+            pd.testing.assert_frame_equal(answered, single, check_exact=True)
     print(json.dumps(figures))
 
 

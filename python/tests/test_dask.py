@@ -58,7 +58,7 @@ def test_a_study_on_a_local_cluster_matches_one_process():
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
     ) as cluster, distributed.Client(cluster) as client:
         client.wait_for_workers(2)
-        frame = dd.from_pandas(table, npartitions=8)
+        frame = dd.from_pandas(table, npartitions=4)
         started = time.perf_counter()
         clustered = frame.map_partitions(solve_partition, meta=meta).compute()
         on_cluster = time.perf_counter() - started
