@@ -21,13 +21,56 @@ use std::collections::HashMap;
 /// At most this many errors about the entries of one array are listed.
 const MAX_ENTRY_ERRORS: usize = 20;
 
+/// Where a walk puts the violations it finds: every one with its message
+/// ([`Vec<FieldError>`]), or only their number ([`Count`]). A walk that only asks whether a
+/// value holds (an alternative of a `oneOf` tried, a body against its other form) makes no
+/// message: formatting the messages of the alternatives a valid request does not take cost
+/// most of its validation.
+trait Findings {
+    /// Records a violation; `error` makes it, called only if the messages are kept.
+    fn add(&mut self, error: impl FnOnce() -> FieldError);
+    /// How many were recorded.
+    fn count(&self) -> usize;
+    /// The list of messages, if they are kept.
+    fn messages(&mut self) -> Option<&mut Vec<FieldError>>;
+}
+
+impl Findings for Vec<FieldError> {
+    fn add(&mut self, error: impl FnOnce() -> FieldError) {
+        self.push(error());
+    }
+    fn count(&self) -> usize {
+        self.len()
+    }
+    fn messages(&mut self) -> Option<&mut Vec<FieldError>> {
+        Some(self)
+    }
+}
+
+/// The number of violations only.
+#[derive(Default)]
+struct Count(usize);
+
+impl Findings for Count {
+    fn add(&mut self, _: impl FnOnce() -> FieldError) {
+        self.0 += 1;
+    }
+    fn count(&self) -> usize {
+        self.0
+    }
+    fn messages(&mut self) -> Option<&mut Vec<FieldError>> {
+        None
+    }
+}
+
 /// The schemas of the request types, by component name, and the same schemas compiled for the
 /// walk.
 ///
-/// The walk reads a dozen keywords of every schema it passes. Looked up by name in the JSON
-/// form on every request, they took most of the 18 to 25 us that validating an /impact body
-/// cost (a third of the solve's time then); compiled into `Node`s, read once here, it costs
-/// 6 us.
+/// The walk reads a dozen keywords of every schema it passes: they are compiled into `Node`s,
+/// read once here, rather than looked up by name in the JSON form on every request. A
+/// message is made only for what the answer reports ([`Findings`]). With both, parsing and
+/// validating the first reference case's POST /impact body costs 7.7 µs (`cargo bench
+/// --bench solve -- parse`).
 #[derive(Debug, Clone, Default)]
 pub struct Validator {
     schemas: Map<String, Value>,
@@ -232,6 +275,21 @@ impl Validator {
         errors
     }
 
+    /// Whether `value` holds to component `name`: [`Validator::check`] finds nothing (no
+    /// message is made).
+    ///
+    /// # Panics
+    /// If there is no such component.
+    pub fn holds(&self, name: &str, value: &Value) -> bool {
+        let index = *self
+            .components
+            .get(name)
+            .unwrap_or_else(|| panic!("the contract has no schema {name}"));
+        let mut count = Count::default();
+        self.walk(index, value, &Path::Root(""), None, &mut count);
+        count.0 == 0
+    }
+
     /// The node a schema stands for, its references followed.
     fn resolve(&self, index: usize) -> &Node {
         let mut node = &self.nodes[index];
@@ -247,7 +305,7 @@ impl Validator {
         value: &Value,
         path: &Path<'_>,
         unit: Option<&str>,
-        errors: &mut Vec<FieldError>,
+        errors: &mut impl Findings,
     ) {
         let schema = self.resolve(index);
         // The description that states the unit; read only if a message needs it.
@@ -260,29 +318,33 @@ impl Validator {
         }
         if let Some(types) = &schema.types {
             if !type_matches(types, value) {
-                errors.push(FieldError::new(
-                    path.shown(),
-                    format!(
-                        "must be {}{}, got {}",
-                        type_words(types),
-                        unit_words(unit.and_then(unit_of)),
-                        kind(value)
-                    ),
-                ));
+                errors.add(|| {
+                    FieldError::new(
+                        path.shown(),
+                        format!(
+                            "must be {}{}, got {}",
+                            type_words(types),
+                            unit_words(unit.and_then(unit_of)),
+                            kind(value)
+                        ),
+                    )
+                });
                 return;
             }
         }
         if let Some(allowed) = &schema.allowed {
             if !allowed.iter().any(|a| same(a, value)) {
-                let listed: Vec<String> = allowed.iter().map(shown::value).collect();
-                errors.push(FieldError::new(
-                    path.shown(),
-                    format!(
-                        "must be one of {}, got {}",
-                        listed.join(", "),
-                        shown::value(value)
-                    ),
-                ));
+                errors.add(|| {
+                    let listed: Vec<String> = allowed.iter().map(shown::value).collect();
+                    FieldError::new(
+                        path.shown(),
+                        format!(
+                            "must be one of {}, got {}",
+                            listed.join(", "),
+                            shown::value(value)
+                        ),
+                    )
+                });
                 return;
             }
         }
@@ -302,7 +364,7 @@ impl Validator {
         x: f64,
         path: &Path<'_>,
         unit: Option<&str>,
-        errors: &mut Vec<FieldError>,
+        errors: &mut impl Findings,
     ) {
         let broken = [
             ("at least", schema.minimum.filter(|&m| x < m)),
@@ -316,25 +378,27 @@ impl Validator {
         else {
             return;
         };
-        let rules: Vec<String> = [
-            schema.minimum.map(|m| format!(">= {}", Num(m))),
-            schema.exclusive_minimum.map(|m| format!("> {}", Num(m))),
-            schema.maximum.map(|m| format!("<= {}", Num(m))),
-            schema.exclusive_maximum.map(|m| format!("< {}", Num(m))),
-        ]
-        .into_iter()
-        .flatten()
-        .collect();
-        errors.push(FieldError::new(
-            path.shown(),
-            format!(
-                "must be {words} {}{} (range: {}), got {}",
-                Num(limit),
-                unit_words(unit.and_then(unit_of)),
-                rules.join(" and "),
-                Num(x)
-            ),
-        ));
+        errors.add(|| {
+            let rules: Vec<String> = [
+                schema.minimum.map(|m| format!(">= {}", Num(m))),
+                schema.exclusive_minimum.map(|m| format!("> {}", Num(m))),
+                schema.maximum.map(|m| format!("<= {}", Num(m))),
+                schema.exclusive_maximum.map(|m| format!("< {}", Num(m))),
+            ]
+            .into_iter()
+            .flatten()
+            .collect();
+            FieldError::new(
+                path.shown(),
+                format!(
+                    "must be {words} {}{} (range: {}), got {}",
+                    Num(limit),
+                    unit_words(unit.and_then(unit_of)),
+                    rules.join(" and "),
+                    Num(x)
+                ),
+            )
+        });
     }
 
     fn object(
@@ -342,21 +406,23 @@ impl Validator {
         schema: &Node,
         members: &Map<String, Value>,
         path: &Path<'_>,
-        errors: &mut Vec<FieldError>,
+        errors: &mut impl Findings,
     ) {
         if let Some(required) = &schema.required {
             for name in required {
                 if !members.contains_key(name) {
-                    // Only a number has a unit; an object's parenthesis is something else.
-                    let unit = schema
-                        .property(name)
-                        .map(|p| self.resolve(p))
-                        .filter(|p| p.is_numeric())
-                        .and_then(|p| p.description.as_deref());
-                    errors.push(FieldError::new(
-                        Path::Member(path, name).to_string(),
-                        format!("is required{}", unit_words(unit.and_then(unit_of))),
-                    ));
+                    errors.add(|| {
+                        // Only a number has a unit; an object's parenthesis is something else.
+                        let unit = schema
+                            .property(name)
+                            .map(|p| self.resolve(p))
+                            .filter(|p| p.is_numeric())
+                            .and_then(|p| p.description.as_deref());
+                        FieldError::new(
+                            Path::Member(path, name).to_string(),
+                            format!("is required{}", unit_words(unit.and_then(unit_of))),
+                        )
+                    });
                 }
             }
         }
@@ -366,40 +432,46 @@ impl Validator {
                     self.walk(property, member, &Path::Member(path, name), None, errors)
                 }
                 None if schema.closed => {
-                    errors.push(FieldError::new(
-                        Path::Member(path, &shown::text(name)).to_string(),
-                        format!(
-                            "unknown field; expected one of: {}",
-                            schema.property_names().join(", ")
-                        ),
-                    ));
+                    errors.add(|| {
+                        FieldError::new(
+                            Path::Member(path, &shown::text(name)).to_string(),
+                            format!(
+                                "unknown field; expected one of: {}",
+                                schema.property_names().join(", ")
+                            ),
+                        )
+                    });
                 }
                 None => {}
             }
         }
     }
 
-    fn array(&self, schema: &Node, items: &[Value], path: &Path<'_>, errors: &mut Vec<FieldError>) {
+    fn array(&self, schema: &Node, items: &[Value], path: &Path<'_>, errors: &mut impl Findings) {
         if let Some(least) = schema.min_items.filter(|&m| (items.len() as u64) < m) {
-            errors.push(FieldError::new(
-                path.shown(),
-                format!("must hold at least {least} entries, got {}", items.len()),
-            ));
+            errors.add(|| {
+                FieldError::new(
+                    path.shown(),
+                    format!("must hold at least {least} entries, got {}", items.len()),
+                )
+            });
             return;
         }
         if let Some(most) = schema.max_items.filter(|&m| items.len() as u64 > m) {
-            errors.push(FieldError::new(
-                path.shown(),
-                format!("holds {} entries; at most {most} are allowed", items.len()),
-            ));
+            errors.add(|| {
+                FieldError::new(
+                    path.shown(),
+                    format!("holds {} entries; at most {most} are allowed", items.len()),
+                )
+            });
             return;
         }
         let Some(item_schema) = schema.items else {
             return;
         };
-        let before = errors.len();
+        let before = errors.count();
         for (i, item) in items.iter().enumerate() {
-            if errors.len() - before >= MAX_ENTRY_ERRORS {
+            if errors.count() - before >= MAX_ENTRY_ERRORS {
                 break;
             }
             self.walk(item_schema, item, &Path::Element(path, i), None, errors);
@@ -409,27 +481,31 @@ impl Validator {
     /// Exactly one alternative must hold. `null` beside one alternative is how an optional
     /// property is written; for either-or objects the errors reported are those of the
     /// alternative the value looks most like, and a member of another alternative is named as
-    /// such.
+    /// such. The alternatives are first only counted; their messages are made when none or
+    /// several hold and the messages are kept.
     fn one_of(
         &self,
         alternatives: &[usize],
         value: &Value,
         path: &Path<'_>,
         unit: Option<&str>,
-        errors: &mut Vec<FieldError>,
+        findings: &mut impl Findings,
     ) {
-        let outcomes: Vec<Vec<FieldError>> = alternatives
+        let holding = alternatives
             .iter()
-            .map(|&alternative| {
-                let mut found = Vec::new();
-                self.walk(alternative, value, path, unit, &mut found);
-                found
+            .filter(|&&alternative| {
+                let mut count = Count::default();
+                self.walk(alternative, value, path, unit, &mut count);
+                count.0 == 0
             })
-            .collect();
-        let holding = outcomes.iter().filter(|o| o.is_empty()).count();
+            .count();
         if holding == 1 {
             return;
         }
+        let Some(errors) = findings.messages() else {
+            findings.add(|| FieldError::new(path.shown(), "matches no alternative or several"));
+            return;
+        };
         let names: Vec<&str> = alternatives.iter().map(|&a| self.title_of(a)).collect();
         if holding > 1 {
             errors.push(FieldError::new(
@@ -438,6 +514,14 @@ impl Validator {
             ));
             return;
         }
+        let outcomes: Vec<Vec<FieldError>> = alternatives
+            .iter()
+            .map(|&alternative| {
+                let mut found = Vec::new();
+                self.walk(alternative, value, path, unit, &mut found);
+                found
+            })
+            .collect();
         let null = Value::from("null");
         let non_null: Vec<usize> = (0..alternatives.len())
             .filter(|&i| self.resolve(alternatives[i]).types.as_ref() != Some(&null))
@@ -705,6 +789,39 @@ mod tests {
         );
         let bad = v.check("Output", &json!({"times": [-1.0, 0.0, "x"]}), "output");
         assert_eq!(fields(&bad), ["output.times[0]", "output.times[2]"]);
+    }
+
+    #[test]
+    fn holds_says_what_check_finds_without_its_messages() {
+        let v = validator();
+        let cases = [
+            ("Shell", json!({"radius": 1, "velocity": 0})),
+            ("Shell", json!({"radius": 1, "velocity": 0, "cfc": null})),
+            ("Shell", json!({"radius": 1, "velocity": 0, "cfc": 180})),
+            ("Shell", json!({"radius": 1, "velocity": 0, "cfc": 61})),
+            ("Shell", json!({"radius": 0, "velocity": 0})),
+            ("Shell", json!({"radius": 1})),
+            ("Shell", json!({"radius": 1, "velocity": 0, "spin": 3})),
+            ("Shell", json!([1, 0])),
+            ("Output", json!({})),
+            ("Output", json!({"times": [0.0, 1.0]})),
+            ("Output", json!({"times": []})),
+            ("Output", json!({"times": [0.0], "samples": 4})),
+            ("Output", json!({"times": [-1.0, 0.0, "x"]})),
+            ("Output", json!({"samples": 1})),
+            ("Output", json!("grid")),
+        ];
+        let mut holding = 0;
+        for (name, value) in &cases {
+            let found = v.check(name, value, "");
+            assert_eq!(
+                v.holds(name, value),
+                found.is_empty(),
+                "{name} {value}: {found:?}"
+            );
+            holding += usize::from(found.is_empty());
+        }
+        assert_eq!(holding, 5, "the cases hold and break as written");
     }
 
     #[test]

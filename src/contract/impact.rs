@@ -436,10 +436,10 @@ fn body_form_errors(
         Model::Shells => Model::Rigid,
         Model::Rigid => Model::Shells,
     };
-    let other_names = super::fields::property_names(validator, other);
-    let own_names = super::fields::property_names(validator, own);
     // A whole body of the other form: one error, not one per missing field.
-    if validator.check(other, member, path).is_empty() {
+    if validator.holds(other, member) {
+        let other_names = super::fields::property_names(validator, other);
+        let own_names = super::fields::property_names(validator, own);
         let hint = match model {
             Model::Shells => "say \"model\": \"rigid\" for rigid bodies, or give",
             Model::Rigid => "give",
@@ -455,8 +455,13 @@ fn body_form_errors(
             ),
         )];
     }
-    validator
-        .check(own, member, path)
+    let errors = validator.check(own, member, path);
+    if errors.is_empty() {
+        return errors;
+    }
+    let other_names = super::fields::property_names(validator, other);
+    let own_names = super::fields::property_names(validator, own);
+    errors
         .into_iter()
         .map(|e| {
             let name = e

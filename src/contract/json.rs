@@ -12,6 +12,7 @@
 use super::shown;
 use crate::domain::FieldError;
 use serde::de::{DeserializeSeed, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde_json::map::Entry;
 use serde_json::{Map, Number, Value};
 use std::fmt;
 
@@ -172,18 +173,22 @@ impl<'de> Visitor<'de> for ValueSeed<'_, '_> {
                     return Err(e);
                 }
             };
-            if members.contains_key(&name) {
-                let field = path.to_string();
-                // Report a name once however often it repeats.
-                if !self.repeated.iter().any(|e| e.field == field) {
-                    self.repeated.push(FieldError::new(
-                        field,
-                        "occurs more than once in its object; JSON names must be unique \
-                         (RFC 8259 section 4), so it is not clear which value is meant",
-                    ));
+            // One look-up of the name, not one to test and another to insert.
+            match members.entry(name) {
+                Entry::Vacant(vacant) => {
+                    vacant.insert(value);
                 }
-            } else {
-                members.insert(name, value);
+                Entry::Occupied(occupied) => {
+                    let field = Path::Member(self.path, occupied.key()).to_string();
+                    // Report a name once however often it repeats.
+                    if !self.repeated.iter().any(|e| e.field == field) {
+                        self.repeated.push(FieldError::new(
+                            field,
+                            "occurs more than once in its object; JSON names must be unique \
+                             (RFC 8259 section 4), so it is not clear which value is meant",
+                        ));
+                    }
+                }
             }
         }
         Ok(Value::Object(members))
