@@ -70,6 +70,7 @@ awk -v h="${rate_of[health]}" -v c="${rate_of[cached]}" -v s="${rate_of[cached-s
   printf "cached / health         = %.2f (target >= 0.80) %s\n", c/h, (c/h >= 0.80 ? "ok" : "MISSED");
   printf "cached summary / health = %.2f (target >= 0.90) %s\n", s/h, (s/h >= 0.90 ? "ok" : "MISSED");
 }'
+echo "server CPU per request: health ${cpu_per[health]} us, cached ${cpu_per[cached]} us, cached summary ${cpu_per[cached-summary]} us"
 echo
 # Server CPU per request or item against the in-process computation of the same answer. The
 # summary targets are issue 32's; the full answers have none (docs/performance.md, "HTTP load").
