@@ -69,7 +69,7 @@ impl Findings for Count {
 /// The walk reads a dozen keywords of every schema it passes: they are compiled into `Node`s,
 /// read once here, rather than looked up by name in the JSON form on every request. A
 /// message is made only for what the answer reports ([`Findings`]). With both, parsing and
-/// validating the first reference case's POST /impact body costs 7.7 µs (`cargo bench
+/// validating the first reference case's POST /impact body costs 7.2 µs (`cargo bench
 /// --bench solve -- parse`).
 #[derive(Debug, Clone, Default)]
 pub struct Validator {

@@ -436,6 +436,12 @@ fn body_form_errors(
         Model::Shells => Model::Rigid,
         Model::Rigid => Model::Shells,
     };
+    let errors = validator.check(own, member, path);
+    // A body of its own form: the forms' schemas are closed and each requires a member the
+    // other does not know, so no body holds to both.
+    if errors.is_empty() {
+        return errors;
+    }
     // A whole body of the other form: one error, not one per missing field.
     if validator.holds(other, member) {
         let other_names = super::fields::property_names(validator, other);
@@ -454,10 +460,6 @@ fn body_form_errors(
                 own_names.join(", ")
             ),
         )];
-    }
-    let errors = validator.check(own, member, path);
-    if errors.is_empty() {
-        return errors;
     }
     let other_names = super::fields::property_names(validator, other);
     let own_names = super::fields::property_names(validator, own);

@@ -177,3 +177,24 @@ fn a_number_beyond_f64_is_a_field_error() {
     assert_eq!(errors.len(), 1);
     assert_eq!(errors[0].field, "head.youngs_modulus");
 }
+
+/// Validation takes a body that holds to its own form as valid without trying the other form
+/// (`body_form_errors`): that is right only while no body can hold to both, that is while both
+/// forms are closed and each requires a member the other does not know.
+#[test]
+fn no_body_holds_to_both_forms() {
+    let forms = ["ShellParameters", "RigidBodyParameters"];
+    for (own, other) in [(forms[0], forms[1]), (forms[1], forms[0])] {
+        let own = validator().component(own);
+        let other = validator().component(other);
+        assert_eq!(own["additionalProperties"], json!(false), "{own}");
+        let known = other["properties"].as_object().expect("properties");
+        let required = own["required"].as_array().expect("required");
+        assert!(
+            required
+                .iter()
+                .any(|name| !known.contains_key(name.as_str().unwrap())),
+            "every member {own} requires is known to {other}"
+        );
+    }
+}
