@@ -16,7 +16,7 @@
 # time of the same computation in-process (`inprocess`, `inprocess-summary`: service::impact,
 # no HTTP/JSON), timed on one thread (the issue's measure) and on one thread a core at once
 # (every core busy, as inside the loaded server), as ratios and as the CPU beyond it.
-# The same closed-loop generator drives all three, so the ratios compare like with like.
+# The same closed-loop generator drives every scenario, so the ratios compare like with like.
 # If `oha` is on PATH (cargo install oha --locked), it also measures health and cached.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -42,9 +42,9 @@ echo "|---|---:|---:|---:|---:|"
 server_cpu() {
   awk -v tick="$(getconf CLK_TCK)" '{sub(/^.*\) /, ""); print ($12 + $13) / tick}' "/proc/$server/stat"
 }
-rows=()
 declare -A cpu_per rate_of
-# A `-summary` scenario sends the same requests with "history": false (summary answers).
+# Column N (1-based, after the leading "|") of a Markdown table row.
+cell() { awk -F'|' -v n="$1" '{gsub(/ /, "", $(n + 1)); print $(n + 1)}' <<<"$2"; }
 for scenario in health cached cached-summary distinct distinct-summary batch batch-summary; do
   before=$(server_cpu)
   out=$("$bench_bin" "$url" "$scenario" "$seconds" "$connections")
@@ -52,7 +52,7 @@ for scenario in health cached cached-summary distinct distinct-summary batch bat
   row=$(head -1 <<<"$out")
   completed=$(awk '/^completed/ {print $2}' <<<"$out")
   cpu_per[$scenario]=$(awk -v a="$after" -v b="$before" -v n="$completed" 'BEGIN {printf "%.1f", (a - b) / n * 1e6}')
-  rate_of[$scenario]=$(awk -F'|' '{gsub(/ /,"",$3); print $3}' <<<"$row")
+  rate_of[$scenario]=$(cell 2 "$row")
   echo "$row"
 done
 # The in-process computation's median time (us) per request: one thread, then one a core.
@@ -60,10 +60,10 @@ declare -A alone busy
 for kind in inprocess inprocess-summary; do
   row=$("$bench_bin" "$url" "$kind" "$seconds" 1 | head -1)
   echo "$row"
-  alone[$kind]=$(awk -F'|' '{gsub(/ /,"",$4); print $4 * 1000}' <<<"$row")
+  alone[$kind]=$(awk -v ms="$(cell 3 "$row")" 'BEGIN {print ms * 1000}')
   row=$("$bench_bin" "$url" "$kind" "$seconds" "$(nproc)" | head -1)
   echo "${row/$kind/$kind, $(nproc) threads}"
-  busy[$kind]=$(awk -F'|' '{gsub(/ /,"",$4); print $4 * 1000}' <<<"$row")
+  busy[$kind]=$(awk -v ms="$(cell 3 "$row")" 'BEGIN {print ms * 1000}')
 done
 echo
 awk -v h="${rate_of[health]}" -v c="${rate_of[cached]}" -v s="${rate_of[cached-summary]}" 'BEGIN {
@@ -72,19 +72,20 @@ awk -v h="${rate_of[health]}" -v c="${rate_of[cached]}" -v s="${rate_of[cached-s
 }'
 echo "server CPU per request: health ${cpu_per[health]} us, cached ${cpu_per[cached]} us, cached summary ${cpu_per[cached-summary]} us"
 echo
-# Server CPU per request or item against the in-process computation of the same answer. The
-# summary targets are issue 32's; the full answers have none (docs/performance.md, "HTTP load").
+# Server CPU per request or item against the in-process computation of the same answer, and
+# the CPU beyond it (a ratio to the computation rises whenever the computation gets faster).
+# The full answers' targets (issue 13's) are shown as before, unjudged; the summary answers'
+# (issue 32's) are judged.
 cpu_line() {
-  awk -v name="$1" -v d="${cpu_per[$2]}" -v p="${alone[$3]}" -v q="${busy[$3]}" -v t="$4" 'BEGIN {
-    target = (t == "" ? "no target" : "target <= " t);
-    verdict = (t == "" ? "" : (d / p <= t ? " ok" : " MISSED"));
-    printf "server CPU per %-28s = %6.1f us = %.2f x %s (%.1f us, one thread; %s)%s, %.2f x with every core busy (%.1f us); %.1f us beyond it\n", name, d, d/p, "in-process", p, target, verdict, d/q, q, d - p;
+  awk -v name="$1" -v d="${cpu_per[$2]}" -v p="${alone[$3]}" -v q="${busy[$3]}" -v t="$4" -v judged="${5:-}" 'BEGIN {
+    verdict = (judged == "" ? "" : (d / p <= t ? " ok" : " MISSED"));
+    printf "server CPU per %-28s = %6.1f us = %.2f x in-process (%.1f us, one thread; target <= %s)%s, %.2f x with every core busy (%.1f us); %.1f us beyond it\n", name, d, d/p, p, t, verdict, d/q, q, d - p;
   }'
 }
-cpu_line "uncached POST /impact" distinct inprocess ""
-cpu_line "batch item" batch inprocess ""
-cpu_line "uncached summary POST /impact" distinct-summary inprocess-summary 2.0
-cpu_line "summary batch item" batch-summary inprocess-summary 1.3
+cpu_line "uncached POST /impact" distinct inprocess 1.5
+cpu_line "batch item" batch inprocess 1.3
+cpu_line "uncached summary POST /impact" distinct-summary inprocess-summary 2.0 judged
+cpu_line "summary batch item" batch-summary inprocess-summary 1.3 judged
 
 if command -v oha >/dev/null 2>&1; then
   echo

@@ -2,8 +2,8 @@
 (target/study-20000.csv over target/study-base.json): `head_impact.study` in one process (the
 result DataFrame built included; the input DataFrame read beforehand), and the same table on a
 Dask LocalCluster of one and of two worker processes, each worker on one core
-(HEAD_IMPACT_SOLVER__MAX_CONCURRENT=1), their runs alternating. Prints one JSON line of medians (s). Run by
-benches/study/run.sh."""
+(HEAD_IMPACT_SOLVER__MAX_CONCURRENT=1), their runs alternating. Prints one JSON line of
+medians (s). Run by benches/study/run.sh."""
 
 import json
 import pathlib
@@ -79,13 +79,13 @@ def main():
             client.run(lambda: head_impact.study([{"impactor.velocity": 5.0}], base=base))
 
         def run(rows, workers):
-            # Four partitions: two a worker on two workers, one cluster's balance and the
-            # fewest tasks (4 gave 0.88 s, 8 gave 0.95 s and 16 gave 1.07 s on two workers).
+            # Two partitions a worker on two workers: enough to balance them, and more tasks
+            # cost the scheduler more than they balance.
             frame = dd.from_pandas(rows, npartitions=4)
             return frame.map_partitions(solve, meta=meta).compute(scheduler=clients[workers])
 
-        # One untimed run on each: a worker's first table loads the modules it runs (the
-        # first timed run took 1.3 to 1.7 times the next ones without it).
+        # One untimed run on each: a worker's first table also loads the modules it runs,
+        # which is not the rate measured.
         for workers in (1, 2):
             run(table, workers)
         times = {1: [], 2: []}

@@ -266,12 +266,14 @@ impl Validator {
     /// # Panics
     /// If there is no such component.
     pub fn check(&self, name: &str, value: &Value, prefix: &str) -> Vec<FieldError> {
-        let index = *self
-            .components
-            .get(name)
-            .unwrap_or_else(|| panic!("the contract has no schema {name}"));
         let mut errors = Vec::new();
-        self.walk(index, value, &Path::Root(prefix), None, &mut errors);
+        self.walk(
+            self.index_of(name),
+            value,
+            &Path::Root(prefix),
+            None,
+            &mut errors,
+        );
         errors
     }
 
@@ -281,13 +283,26 @@ impl Validator {
     /// # Panics
     /// If there is no such component.
     pub fn holds(&self, name: &str, value: &Value) -> bool {
-        let index = *self
+        let mut count = Count::default();
+        self.walk(
+            self.index_of(name),
+            value,
+            &Path::Root(""),
+            None,
+            &mut count,
+        );
+        count.0 == 0
+    }
+
+    /// The node of component `name`.
+    ///
+    /// # Panics
+    /// If there is no such component.
+    fn index_of(&self, name: &str) -> usize {
+        *self
             .components
             .get(name)
-            .unwrap_or_else(|| panic!("the contract has no schema {name}"));
-        let mut count = Count::default();
-        self.walk(index, value, &Path::Root(""), None, &mut count);
-        count.0 == 0
+            .unwrap_or_else(|| panic!("the contract has no schema {name}"))
     }
 
     /// The node a schema stands for, its references followed.

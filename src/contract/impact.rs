@@ -442,10 +442,10 @@ fn body_form_errors(
     if errors.is_empty() {
         return errors;
     }
+    let other_names = super::fields::property_names(validator, other);
+    let own_names = super::fields::property_names(validator, own);
     // A whole body of the other form: one error, not one per missing field.
     if validator.holds(other, member) {
-        let other_names = super::fields::property_names(validator, other);
-        let own_names = super::fields::property_names(validator, own);
         let hint = match model {
             Model::Shells => "say \"model\": \"rigid\" for rigid bodies, or give",
             Model::Rigid => "give",
@@ -461,8 +461,6 @@ fn body_form_errors(
             ),
         )];
     }
-    let other_names = super::fields::property_names(validator, other);
-    let own_names = super::fields::property_names(validator, own);
     errors
         .into_iter()
         .map(|e| {
